@@ -1,0 +1,149 @@
+// Shared by every pass: projection, sky encoding, falloff, line layout.
+//
+// Conventions
+//   view space: right-handed, camera at the origin looking down -z (OpenGL).
+//   texel coordinates: integer indices, row 0 at the bottom (GL order); centres at +0.5.
+//   The linear view-z texture holds view-space z (negative in front of a perspective eye);
+//   sky is stored as SKY_Z so that one comparison tells it apart from any real point.
+
+const float SKY_Z = 3.0e38;
+bool is_sky(float z) { return !(z < 1.0e37); }   // also true for NaN
+
+// Projection, math convention (clip = M * view): only these entries may be non-zero
+// besides the fixed zeros checked on the host.
+uniform vec2 u_proj_scale;    // (m00, m11)
+uniform vec2 u_proj_shear;    // (m02, m12)   off-centre frusta
+uniform vec2 u_proj_offset;   // (m03, m13)   off-centre orthographic
+uniform vec2 u_proj_z;        // (m22, m23)
+uniform vec2 u_proj_w;        // (m32, m33)   (-1, 0) perspective, (0, 1) orthographic
+uniform ivec2 u_input_size;   // depth input, guard band included
+uniform int u_guard;          // guard band in texels, each side
+uniform ivec2 u_output_size;
+
+vec3 view_position(vec2 texel_centre, float z) {
+    vec2 ndc = 2.0 * texel_centre / vec2(u_input_size) - 1.0;
+    float w = u_proj_w.x * z + u_proj_w.y;
+    vec2 xy = (ndc * w - u_proj_shear * z - u_proj_offset) / u_proj_scale;
+    return vec3(xy, z);
+}
+
+vec3 view_position_at(ivec2 texel, float z) { return view_position(vec2(texel) + 0.5, z); }
+
+// Unit vector from a point toward the viewer: the eye for perspective, +z for orthographic.
+vec3 toward_eye(vec3 p) {
+    if (u_proj_w.x == 0.0) return vec3(0.0, 0.0, 1.0);
+    float len = length(p);
+    return len > 0.0 ? -p / len : vec3(0.0, 0.0, 1.0);
+}
+
+uniform float u_radius;       // view-space units
+
+layout(binding = 0) uniform sampler2D u_view_z;   // written by linearize.comp
+
+float falloff(float dist) {
+    float r2 = u_radius * u_radius;
+#if FALLOFF_QUADRATIC
+    return max(0.0, 1.0 - dist * dist / r2);
+#else
+    return r2 / (r2 + dist * dist);
+#endif
+}
+
+// ---- Line layout (must match lsao_gl/layout.py bit for bit: all integer arithmetic) ----
+// An orientation sweeps lines along its major axis (x or y). Line j, at major coordinate u,
+// lies on minor coordinate (j*L + M*u + B) / 2^16 before rounding; the sample is the texel
+// floor((j*L + M*u + B) / 2^16). L = line spacing, M = slope, B = offset, all 16.16 fixed point.
+struct Orientation {
+    ivec4 layout_;     // (major axis 0=x 1=y, M, L, B)
+    ivec4 extent;      // (line count, first global line index, unused, unused)
+    vec4 direction;    // (forward step x, forward step y in texels, weight, unused)
+};
+
+layout(std430, binding = 1) readonly buffer Orientations { Orientation orientations[]; };
+uniform int u_orientation_count;
+uniform int u_sample_spacing;
+
+const int FIX_ONE = 65536;
+
+int floor_div(int a, int b) {  // b > 0
+    return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+
+ivec2 major_minor_size(Orientation o) {
+    return o.layout_.x == 0 ? u_input_size : u_input_size.yx;
+}
+
+ivec2 texel_of(Orientation o, int u, int v) {
+    return o.layout_.x == 0 ? ivec2(u, v) : ivec2(v, u);
+}
+
+int line_row(Orientation o, int line, int u) {
+    return floor_div(line * o.layout_.z + o.layout_.y * u + o.layout_.w, FIX_ONE);
+}
+
+// Sample indices k (u = k * sample_spacing) whose texel lies inside the input; empty when x > y.
+ivec2 line_samples(Orientation o, int line) {
+    ivec2 size = major_minor_size(o);
+    int M = o.layout_.y;
+    int c = line * o.layout_.z + o.layout_.w;     // fixed-point row at u = 0
+    int lo = 0, hi = size.x - 1;                  // u range
+    int top = size.y * FIX_ONE;                   // need 0 <= c + M*u < top
+    if (M > 0) {
+        lo = max(lo, floor_div(-c + M - 1, M));
+        hi = min(hi, floor_div(top - 1 - c, M));
+    } else if (M < 0) {
+        int m = -M;
+        lo = max(lo, floor_div(c - top + m, m));
+        hi = min(hi, floor_div(c, m));
+    } else if (c < 0 || c >= top) {
+        return ivec2(1, 0);
+    }
+    int s = u_sample_spacing;
+    return ivec2(floor_div(lo + s - 1, s), floor_div(hi, s));
+}
+
+bool in_output(ivec2 texel) {
+    ivec2 q = texel - u_guard;
+    return all(greaterThanEqual(q, ivec2(0))) && all(lessThan(q, u_output_size));
+}
+
+int record_index(int orientation, ivec2 texel) {
+    ivec2 q = texel - u_guard;
+    return (orientation * u_output_size.y + q.y) * u_output_size.x + q.x;
+}
+
+// Orientation of a global line index (lines of all orientations are numbered consecutively).
+int orientation_of_line(int global_line) {
+    int o = 0;
+    for (int i = 1; i < u_orientation_count; ++i)
+        if (global_line >= orientations[i].extent.y) o = i;
+    return o;
+}
+
+uniform float u_depth_tolerance;   // relative view-depth difference treated as another surface
+
+// The sample of `line` at major coordinate u, placed exactly on the ideal line (so that the
+// points of one line are coplanar with the eye, as the slice geometry assumes). Its depth
+// interpolates the two texels straddling the line when they agree within the tolerance
+// (1/z is affine in screen space across a perspective plane, z across an orthographic one)
+// (extrapolating from the inner neighbour at the input's edge) and is the nearest texel's
+// otherwise. Returns its view z (SKY_Z for sky) and its texel
+// centre coordinates in `centre`.
+float line_sample(Orientation o, int line, int u, ivec2 texel, out vec2 centre) {
+    int fixed_pos = line * o.layout_.z + o.layout_.y * u + o.layout_.w - FIX_ONE / 2;
+    float minor = float(fixed_pos) / float(FIX_ONE);          // texel-index coordinate
+    centre = (o.layout_.x == 0 ? vec2(float(u), minor) : vec2(minor, float(u))) + 0.5;
+    float z = texelFetch(u_view_z, texel, 0).r;
+    if (is_sky(z)) return z;
+    int row = o.layout_.x == 0 ? texel.y : texel.x;
+    float offset = minor - float(row);                         // in [-0.5, 0.5)
+    int minor_size = o.layout_.x == 0 ? u_input_size.y : u_input_size.x;
+    int other_row = offset >= 0.0 ? row + 1 : row - 1;
+    if (other_row < 0 || other_row >= minor_size) other_row = 2 * row - other_row;  // extrapolate
+    if (offset == 0.0 || other_row < 0 || other_row >= minor_size) return z;
+    float z2 = texelFetch(u_view_z, texel_of(o, u, other_row), 0).r;
+    if (is_sky(z2) || abs(1.0 - z2 / z) >= u_depth_tolerance) return z;
+    float t = offset / float(other_row - row);                  // in [-0.5, 0.5]
+    if (u_proj_w.x == 0.0) return mix(z, z2, t);
+    return 1.0 / mix(1.0 / z, 1.0 / z2, t);
+}

@@ -1,0 +1,59 @@
+// Pass 3 (gather): each output pixel interpolates, per orientation, the records of the two
+// nearest lines at the two nearest sample columns, weighted by distance and depth agreement,
+// then averages the orientations. AO out: visibility V = 1 - obscurance in [0, 1].
+#version 430
+layout(local_size_x = 8, local_size_y = 8) in;
+#include "common.glsl"
+
+layout(std430, binding = 0) readonly buffer Records { float records[]; };
+layout(r32f, binding = 0) uniform writeonly image2D u_visibility;
+
+void main() {
+    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(pixel, u_output_size))) return;
+    ivec2 texel = pixel + u_guard;
+    float z = texelFetch(u_view_z, texel, 0).r;
+    if (is_sky(z)) {
+        imageStore(u_visibility, pixel, vec4(1.0));
+        return;
+    }
+    float obscurance = 0.0;
+    float total_weight = 0.0;
+    for (int i = 0; i < u_orientation_count; ++i) {
+        Orientation o = orientations[i];
+        ivec2 uv = o.layout_.x == 0 ? texel : texel.yx;
+        float line_spacing = float(o.layout_.z) / float(FIX_ONE);
+        int k0 = floor_div(uv.x, u_sample_spacing);
+        float sum = 0.0;
+        float weight = 0.0;
+        for (int dk = 0; dk < 2; ++dk) {
+            int u = (k0 + dk) * u_sample_spacing;
+            float w_major = 1.0 - abs(float(u - uv.x)) / float(u_sample_spacing);
+            if (w_major <= 0.0) continue;
+            // Line whose unrounded position is at or just below this texel's centre.
+            int below = floor_div(uv.y * FIX_ONE - o.layout_.y * u - o.layout_.w + FIX_ONE / 2,
+                                  o.layout_.z);
+            for (int dl = 0; dl < 2; ++dl) {
+                int line = below + dl;
+                if (line < 0 || line >= o.extent.x) continue;
+                ivec2 tap = texel_of(o, u, line_row(o, line, u));
+                if (!in_output(tap)) continue;
+                float w_minor = 1.0 - abs(float(line_row(o, line, u) - uv.y)) / line_spacing;
+                float tz = texelFetch(u_view_z, tap, 0).r;
+                if (w_minor <= 0.0 || is_sky(tz)) continue;
+                float w_depth = 1.0 - abs(1.0 - tz / z) / u_depth_tolerance;
+                if (w_depth <= 0.0) continue;
+                float w = w_major * w_minor * w_depth;
+                sum += w * records[record_index(i, tap)];
+                weight += w;
+            }
+        }
+        // An orientation with no agreeing tap says nothing about this pixel: leave it out.
+        if (weight > 0.0) {
+            obscurance += o.direction.z * sum / weight;
+            total_weight += o.direction.z;
+        }
+    }
+    float v = total_weight > 0.0 ? 1.0 - obscurance / total_weight : 1.0;
+    imageStore(u_visibility, pixel, vec4(clamp(v, 0.0, 1.0)));
+}

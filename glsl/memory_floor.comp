@@ -1,0 +1,35 @@
+// Benchmark only: the sweep's memory traffic without its stack logic. Same lines, same depth
+// reads, same record writes (forward, then read-modify-write backward): the floor the real
+// sweep is measured against.
+#version 430
+layout(local_size_x = 64) in;
+#include "common.glsl"
+
+layout(std430, binding = 0) buffer Records { float records[]; };
+uniform int u_total_lines;
+
+void walk(Orientation o, int orientation, int line, ivec2 ks, int sign) {
+    int k_end = sign > 0 ? ks.y + 1 : ks.x - 1;
+    for (int k = sign > 0 ? ks.x : ks.y; k != k_end; k += sign) {
+        int u = k * u_sample_spacing;
+        ivec2 texel = texel_of(o, u, line_row(o, line, u));
+        vec2 centre;
+        float z = line_sample(o, line, u, texel, centre);
+        if (is_sky(z) || !in_output(texel)) continue;
+        float value = view_position(centre, z).x;
+        int idx = record_index(orientation, texel);
+        records[idx] = sign > 0 ? value : records[idx] + value;
+    }
+}
+
+void main() {
+    int global_line = int(gl_GlobalInvocationID.x);
+    if (global_line >= u_total_lines) return;
+    int orientation = orientation_of_line(global_line);
+    Orientation o = orientations[orientation];
+    int line = global_line - o.extent.y;
+    ivec2 ks = line_samples(o, line);
+    if (ks.x > ks.y) return;
+    walk(o, orientation, line, ks, 1);
+    walk(o, orientation, line, ks, -1);
+}

@@ -1,0 +1,20 @@
+"""lsao_gl: Line-Sweep Ambient Obscurance (Timonen 2013) as an OpenGL 4.3 compute pass for
+moderngl apps.
+
+    ao = lsao_gl.LSAOPass(ctx, (width, height), radius=0.5)
+    visibility = ao.run(depth_texture, projection)      # r32f texture, 1 = unoccluded
+"""
+from .context import ContextError, create_context
+from .functional import ambient_obscurance, default_context
+from .lsao_pass import LSAOPass
+from .projection import Projection, orthographic, perspective
+from .reference import reference_obscurance
+from .settings import PRESETS, Settings
+from .shaders import ShaderError, ShaderLibrary
+
+__all__ = [
+    "ContextError", "create_context", "ambient_obscurance", "default_context", "LSAOPass",
+    "Projection", "orthographic", "perspective", "reference_obscurance", "PRESETS", "Settings",
+    "ShaderError", "ShaderLibrary",
+]
+__version__ = "0.1.0"

@@ -1,0 +1,58 @@
+"""Writing images: PNG (8/16-bit, Pillow) and float EXR (OpenEXR). Arrays are in GL row
+order (row 0 = bottom) and are flipped to the files' top-down order here."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+EXTENSIONS = (".png", ".exr")
+
+
+def save_png(path, image: np.ndarray, bits: int = 8) -> None:
+    """Save (H, W) or (H, W, 3) values in [0, 1] (clipped; NaN -> 0) as PNG."""
+    from PIL import Image
+
+    if bits not in (8, 16):
+        raise ValueError(f"PNG bit depth must be 8 or 16, got {bits}")
+    a = np.nan_to_num(np.clip(np.asarray(image, dtype=np.float64), 0.0, 1.0))[::-1]
+    if a.ndim == 3 and a.shape[2] == 1:
+        a = a[..., 0]
+    if bits == 8:
+        Image.fromarray(np.round(a * 255).astype(np.uint8)).save(path)
+    elif a.ndim == 2:
+        Image.fromarray(np.round(a * 65535).astype(np.uint16)).save(path)
+    else:
+        raise ValueError("16-bit PNG is supported for single-channel images only; use EXR for colour")
+
+
+def save_exr(path, channels: dict) -> None:
+    """Save named float channels, each (H, W), as a 32-bit float EXR (ZIP compressed)."""
+    import OpenEXR
+
+    data = {name: np.ascontiguousarray(np.asarray(a, dtype=np.float32)[::-1]) for name, a in channels.items()}
+    shapes = {a.shape for a in data.values()}
+    if len(shapes) != 1 or len(next(iter(shapes))) != 2:
+        raise ValueError(f"EXR channels must all be (H, W) arrays of one size, got {sorted(shapes)}")
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    with OpenEXR.File(header, data) as f:
+        f.write(str(path))
+
+
+def load_exr(path) -> dict:
+    """Channels of an EXR file as float32 (H, W) arrays in GL row order."""
+    import OpenEXR
+
+    with OpenEXR.File(str(path)) as f:
+        return {name: np.ascontiguousarray(ch.pixels[::-1].astype(np.float32)) for name, ch in f.channels().items()}
+
+
+def save_image(path, channels: dict, bits: int = 8) -> None:
+    """By extension: EXR keeps every channel as float; PNG writes ``channels['image']``."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".exr":
+        save_exr(path, {k: v for k, v in channels.items() if k != "image"} or {"Y": channels["image"]})
+    elif suffix == ".png":
+        save_png(path, channels["image"], bits)
+    else:
+        raise ValueError(f"unsupported image extension {suffix!r}: use one of {EXTENSIONS}")

@@ -1,0 +1,209 @@
+"""A float64 numpy implementation of exactly the algorithm of glsl/ (same lines, same stack
+rule, same gather), for small images: the independent check of the shaders.
+
+    V = reference_obscurance(view_z, projection, settings, normals=None)
+
+``view_z`` is view-space z per input texel (guard band included), NaN for sky, rows in GL
+order (row 0 = bottom). The result has the output size (input minus the guard band).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .layout import FIX_ONE, orientations
+from .projection import Projection
+from .settings import Settings
+
+FIXED_TANGENT = -0.85
+
+
+def falloff(dist: np.ndarray, settings: Settings) -> np.ndarray:
+    r2 = settings.radius ** 2
+    if settings.falloff == "quadratic":
+        return np.maximum(0.0, 1.0 - dist * dist / r2)
+    return r2 / (r2 + dist * dist)
+
+
+def toward_eye(p: np.ndarray, projection: Projection) -> np.ndarray:
+    if not projection.perspective:
+        return np.broadcast_to(np.array([0.0, 0.0, 1.0]), p.shape).copy()
+    length = np.linalg.norm(p, axis=-1, keepdims=True)
+    return np.where(length > 0, -p / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
+
+
+def occluder(o: np.ndarray, p: np.ndarray, e: np.ndarray, settings: Settings):
+    """(elevation cos(v, e), pop weight) of occluders o for receivers p; see glsl/sweep.comp."""
+    v = o - p
+    dist = np.linalg.norm(v, axis=-1)
+    valid = dist > 1e-7 * (1.0 + np.linalg.norm(p, axis=-1))
+    c = np.where(valid, np.sum(v * e, axis=-1) / np.where(valid, dist, 1.0), -1.0)
+    w = np.where(valid, np.maximum(0.0, c - FIXED_TANGENT) * falloff(dist, settings), 0.0)
+    return c, w
+
+
+def receiver_tangent(texels, centres, p, e, side, normals, projection, input_size):
+    if normals is None:
+        return np.full(len(p), FIXED_TANGENT)
+    x, y = texels
+    n = normals[y, x].astype(np.float64)
+    q = projection.view_position(centres[0] + side[0], centres[1] + side[1], p[:, 2], input_size) - p
+    d = q - e * np.sum(q * e, axis=-1, keepdims=True)
+    dl = np.linalg.norm(d, axis=-1)
+    nl = np.linalg.norm(n, axis=-1)
+    ok = (dl > 0) & (nl > 0)
+    d = d / np.where(dl > 0, dl, 1.0)[:, None]
+    nl_safe = np.where(nl > 0, nl, 1.0)
+    a = np.maximum(np.sum(n * e, axis=-1) / nl_safe, 1e-3)
+    b = np.sum(n * d, axis=-1) / nl_safe
+    return np.where(ok, -b / np.hypot(a, b), FIXED_TANGENT)
+
+
+def line_sample(o, lines, u, view_z, projection, settings):
+    """View z (NaN for sky) of samples exactly on the ideal lines, and their positions in
+    texel-index coordinates (the +0.5 of texel centres is added by view_position)."""
+    h_in, w_in = view_z.shape
+    minor_size = h_in if o.axis == 0 else w_in
+    minor = (lines * o.spacing + o.slope * u + o.base - FIX_ONE // 2) / FIX_ONE
+    row = o.row(lines, u)
+    x, y = (u, row) if o.axis == 0 else (row, u)
+    z = view_z[y, x]
+    offset = minor - row
+    other = np.where(offset >= 0, row + 1, row - 1)
+    other = np.where((other < 0) | (other >= minor_size), 2 * row - other, other)   # extrapolate
+    inside = (other >= 0) & (other < minor_size) & (offset != 0)
+    oc = np.clip(other, 0, minor_size - 1)
+    z2 = view_z[oc, x] if o.axis == 0 else view_z[y, oc]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        agree = inside & ~np.isnan(z2) & (np.abs(1.0 - z2 / z) < settings.depth_tolerance)
+        t = offset / np.where(other != row, other - row, 1)
+        mixed = (1 - t) * z + t * z2 if not projection.perspective else 1.0 / ((1 - t) / z + t / z2)
+    z = np.where(agree & ~np.isnan(z), mixed, z)
+    cx, cy = (u + 0.0 * minor, minor) if o.axis == 0 else (minor, u + 0.0 * minor)
+    return z, cx, cy
+
+
+def _sweep_orientation(o, index, view_z, projection, settings, normals, records):
+    h_in, w_in = view_z.shape
+    g = settings.guard_band
+    out_h, out_w = records.shape[1:]
+    major, minor = (w_in, h_in) if o.axis == 0 else (h_in, w_in)
+    s = settings.sample_spacing
+    cap = settings.stack_capacity
+    lines = np.arange(o.line_count)
+    extents = np.array([o.samples(j, major, minor, s) for j in lines], dtype=np.int64).reshape(-1, 2)
+    lo, hi = extents[:, 0], extents[:, 1]
+    length = np.maximum(hi - lo + 1, 0)
+    if length.size == 0 or length.max() <= 0:
+        return
+    for sign in (1, -1):
+        side = (-sign * o.step[0], -sign * o.step[1])
+        stack = np.zeros((o.line_count, cap, 3))
+        count = np.zeros(o.line_count, dtype=np.int64)
+        top = np.zeros(o.line_count, dtype=np.int64)
+        for step in range(int(length.max())):
+            live = lines[step < length]
+            k = (lo[live] + step) if sign > 0 else (hi[live] - step)
+            u = k * s
+            v = o.row(live, u)
+            x, y = (u, v) if o.axis == 0 else (v, u)
+            z, cx, cy = line_sample(o, live, u, view_z, projection, settings)
+            keep = ~np.isnan(z)
+            live, x, y, z, cx, cy = live[keep], x[keep], y[keep], z[keep], cx[keep], cy[keep]
+            if live.size == 0:
+                continue
+            p = projection.view_position(cx, cy, z, (w_in, h_in))
+            e = toward_eye(p, projection)
+            has = count[live] > 0
+            best_c, best_w = occluder(stack[live, top[live]], p, e, settings)
+            while True:
+                below = (top[live] - 1) % cap
+                b_c, b_w = occluder(stack[live, below], p, e, settings)
+                pop = (count[live] > 1) & (b_c >= best_c) & (b_w >= best_w)
+                if not pop.any():
+                    break
+                top[live[pop]] = below[pop]
+                count[live[pop]] -= 1
+                best_c = np.where(pop, b_c, best_c)
+                best_w = np.where(pop, b_w, best_w)
+            qx, qy = x - g, y - g
+            recv = (qx >= 0) & (qx < out_w) & (qy >= 0) & (qy < out_h)
+            if recv.any():
+                r = np.nonzero(recv)[0]
+                tangent = receiver_tangent((x[r], y[r]), (cx[r], cy[r]), p[r], e[r], side, normals,
+                                           projection, (w_in, h_in))
+                dist = np.linalg.norm(stack[live[r], top[live[r]]] - p[r], axis=-1)
+                value = tangent + np.where(has[r], np.maximum(0.0, best_c[r] - tangent) * falloff(dist, settings), 0.0)
+                if sign > 0:
+                    records[index, qy[r], qx[r]] = value
+                else:
+                    records[index, qy[r], qx[r]] = np.clip(records[index, qy[r], qx[r]] + value, 0.0, 2.0) * 0.5
+            top[live] = (top[live] + 1) % cap
+            stack[live, top[live]] = p
+            count[live] = np.minimum(count[live] + 1, cap)
+
+
+def _gather(orients, view_z, settings, records):
+    h_in, w_in = view_z.shape
+    g = settings.guard_band
+    out_h, out_w = records.shape[1:]
+    s = settings.sample_spacing
+    ty, tx = np.mgrid[g:g + out_h, g:g + out_w]
+    z = view_z[ty, tx]
+    obscurance = np.zeros((out_h, out_w))
+    total = np.zeros((out_h, out_w))
+    for i, o in enumerate(orients):
+        uu, vv = (tx, ty) if o.axis == 0 else (ty, tx)
+        spacing = o.spacing / FIX_ONE
+        k0 = uu // s
+        acc = np.zeros((out_h, out_w))
+        wsum = np.zeros((out_h, out_w))
+        for dk in (0, 1):
+            u = (k0 + dk) * s
+            w_major = 1.0 - np.abs(u - uu) / s
+            below = (vv * FIX_ONE - o.slope * u - o.base + FIX_ONE // 2) // o.spacing
+            for dl in (0, 1):
+                line = below + dl
+                row = o.row(line, u)
+                px, py = (u, row) if o.axis == 0 else (row, u)
+                ok = (line >= 0) & (line < o.line_count) & (w_major > 0)
+                ok &= (px - g >= 0) & (px - g < out_w) & (py - g >= 0) & (py - g < out_h)
+                cx, cy = np.where(ok, px, g), np.where(ok, py, g)
+                w_minor = 1.0 - np.abs(row - vv) / spacing
+                tz = view_z[cy, cx]
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    w_depth = 1.0 - np.abs(1.0 - tz / z) / settings.depth_tolerance
+                w = np.where(ok & (w_minor > 0) & ~np.isnan(tz) & (w_depth > 0), w_major * w_minor * w_depth, 0.0)
+                w = np.nan_to_num(w)
+                acc += w * records[i, cy - g, cx - g]
+                wsum += w
+        valid = wsum > 0
+        obscurance += np.where(valid, o.weight * acc / np.where(valid, wsum, 1.0), 0.0)
+        total += np.where(valid, o.weight, 0.0)
+    v = np.where(total > 0, 1.0 - obscurance / np.where(total > 0, total, 1.0), 1.0)
+    v = np.where(np.isnan(z), 1.0, v)
+    return np.clip(v, 0.0, 1.0)
+
+
+def reference_obscurance(view_z: np.ndarray, projection, settings: Settings,
+                         normals: np.ndarray | None = None) -> np.ndarray:
+    """Visibility (float64, output size) of the line sweep; see the module docstring."""
+    projection = Projection(projection)
+    view_z = np.asarray(view_z, dtype=np.float64)
+    h_in, w_in = view_z.shape
+    g = settings.guard_band
+    out_h, out_w = h_in - 2 * g, w_in - 2 * g
+    orients = orientations(settings.directions, settings.line_spacing, settings.sample_spacing, (w_in, h_in))
+    records = np.zeros((len(orients), out_h, out_w))
+    nrm = None if normals is None else np.asarray(normals, dtype=np.float64)
+    for i, o in enumerate(orients):
+        _sweep_orientation(o, i, view_z, projection, settings, nrm, records)
+    return _gather(orients, view_z, settings, records)
+
+
+def linearize(depth: np.ndarray, projection, linear_depth: bool = False) -> np.ndarray:
+    """View z with NaN for sky, as glsl/linearize.comp computes it (float64)."""
+    d = np.asarray(depth, dtype=np.float64)
+    if linear_depth:
+        with np.errstate(invalid="ignore"):
+            return np.where((d > 0) & (d < 1e37), -d, np.nan)
+    return Projection(projection).view_z(d)

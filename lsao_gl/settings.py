@@ -1,0 +1,104 @@
+"""Settings of the LSAO pass: one frozen, validated struct plus named presets."""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+FALLOFFS = ("inverse_square", "quadratic")
+MAX_DIRECTIONS = 64
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What the pass computes. Every field is validated on construction.
+
+    directions: K, the number of sweep directions (K/2 line orientations, each swept both
+        ways); even, 2..64.
+    radius: R of the falloff, in view-space units (the units of the app's view matrix).
+    falloff: ``"inverse_square"`` F(d) = R^2 / (R^2 + d^2) (the paper's, F(R) = 1/2) or
+        ``"quadratic"`` F(d) = max(0, 1 - (d/R)^2) (finite support, as HBAO/GTAO).
+    line_spacing: distance between neighbouring lines in pixels, measured along the line's
+        minor axis; 1 makes every pixel a sample of exactly one line per orientation. 1..8.
+    sample_spacing: distance between samples along a line in pixels (major axis); integer 1..8.
+    guard_band: texels on each side by which the depth input is larger than the output; they
+        warm up the occluder stacks but receive nothing.
+    stack_capacity: occluders kept per line (a ring: on overflow the oldest is dropped). 2..64.
+    depth_tolerance: relative view-depth difference |1 - z2 / z| beyond which two texels are
+        taken as different surfaces: a sample between them is not interpolated, and a gather
+        tap's weight falls linearly to 0 at it.
+    """
+
+    directions: int = 16
+    radius: float = 1.0
+    falloff: str = "inverse_square"
+    line_spacing: float = 1.0
+    sample_spacing: int = 1
+    guard_band: int = 0
+    stack_capacity: int = 16
+    depth_tolerance: float = 0.1
+
+    def __post_init__(self) -> None:
+        _check_int("directions", self.directions, 2, MAX_DIRECTIONS)
+        if self.directions % 2:
+            raise ValueError(f"directions must be even (K/2 orientations swept both ways), got {self.directions}")
+        _check_float("radius", self.radius, 0.0, math.inf, low_open=True)
+        if self.falloff not in FALLOFFS:
+            raise ValueError(f"falloff must be one of {FALLOFFS}, got {self.falloff!r}")
+        _check_float("line_spacing", self.line_spacing, 1.0, 8.0)
+        _check_int("sample_spacing", self.sample_spacing, 1, 8)
+        _check_int("guard_band", self.guard_band, 0, 4096)
+        _check_int("stack_capacity", self.stack_capacity, 2, 64)
+        _check_float("depth_tolerance", self.depth_tolerance, 0.0, 1.0, low_open=True)
+
+    @property
+    def orientation_count(self) -> int:
+        return self.directions // 2
+
+    def replace(self, **changes) -> "Settings":
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise TypeError(f"unknown setting(s): {', '.join(sorted(unknown))}")
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def preset(cls, name: str, **overrides) -> "Settings":
+        """Named quality levels: ``low``, ``medium``, ``high`` (the default), ``ultra``."""
+        try:
+            base = PRESETS[name]
+        except KeyError:
+            raise ValueError(f"unknown preset {name!r}; choose from {sorted(PRESETS)}") from None
+        return cls(**{**base, **overrides})
+
+
+PRESETS = {
+    "low": dict(directions=8, line_spacing=2.0, sample_spacing=1),
+    "medium": dict(directions=12),
+    "high": dict(directions=16),
+    "ultra": dict(directions=32, stack_capacity=32),
+}
+
+
+def make_settings(settings: Settings | None = None, **overrides) -> Settings:
+    """Settings from an optional base plus keyword overrides (unknown names raise TypeError)."""
+    return (settings or Settings()).replace(**overrides) if overrides else (settings or Settings())
+
+
+def _check_int(name, value, low, high):
+    if isinstance(value, bool) or not isinstance(value, int):
+        if not (hasattr(value, "__index__") and not isinstance(value, bool)):
+            raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
+        value = value.__index__()
+    if not low <= value <= high:
+        raise ValueError(f"{name} must be in [{low}, {high}], got {value}")
+
+
+def _check_float(name, value, low, high, low_open=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")
+    if value < low or (low_open and value <= low) or value > high:
+        bracket = "(" if low_open else "["
+        raise ValueError(f"{name} must be in {bracket}{low}, {high}], got {value}")
