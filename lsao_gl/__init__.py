@@ -7,14 +7,14 @@ moderngl apps.
 from .context import ContextError, create_context
 from .functional import ambient_obscurance, default_context
 from .lsao_pass import LSAOPass
-from .projection import Projection, orthographic, perspective
+from .projection import Projection, orthographic, perspective, with_guard_band
 from .reference import reference_obscurance
 from .settings import PRESETS, Settings
 from .shaders import ShaderError, ShaderLibrary
 
 __all__ = [
     "ContextError", "create_context", "ambient_obscurance", "default_context", "LSAOPass",
-    "Projection", "orthographic", "perspective", "reference_obscurance", "PRESETS", "Settings",
+    "Projection", "orthographic", "perspective", "with_guard_band", "reference_obscurance", "PRESETS", "Settings",
     "ShaderError", "ShaderLibrary",
 ]
 __version__ = "0.1.0"

@@ -116,6 +116,16 @@ class Projection:
         return np.stack([x, y, z], axis=-1)
 
 
+def with_guard_band(matrix, size, guard_band: int) -> np.ndarray:
+    """The projection of a target ``guard_band`` texels larger on each side than ``size``
+    (width, height), showing the same view in its centre: render the depth input with it."""
+    m = Projection(matrix).matrix.copy()
+    w, h = size
+    m[0] *= w / (w + 2 * guard_band)
+    m[1] *= h / (h + 2 * guard_band)
+    return m
+
+
 def perspective(fov_y_deg: float, aspect: float, near: float, far: float | None = None,
                 reversed_z: bool = False) -> np.ndarray:
     """An OpenGL perspective matrix (math convention); ``far=None`` for an infinite far plane."""

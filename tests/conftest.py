@@ -1,0 +1,34 @@
+import pytest
+
+import lsao_gl
+from lsao_gl import analytic
+from lsao_gl.context import BACKENDS
+
+
+def _try(backend):
+    try:
+        return lsao_gl.create_context(backend=backend), None
+    except Exception as exc:  # the reason is shown in the skip message
+        return None, str(exc)
+
+
+@pytest.fixture(scope="session")
+def ctx():
+    context, why = _try("egl")
+    if context is None:
+        pytest.skip(f"no EGL OpenGL 4.3 context: {why}")
+    yield context
+
+
+@pytest.fixture(scope="session", params=BACKENDS)
+def any_ctx(request):
+    context, why = _try(request.param)
+    if context is None:
+        pytest.skip(f"backend {request.param} unavailable: {why}")
+    yield context
+
+
+@pytest.fixture(scope="session")
+def demo_frame():
+    size = (72, 56)
+    return analytic.demo_scene().render(analytic.default_camera(size), size)

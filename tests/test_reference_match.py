@@ -1,0 +1,85 @@
+"""The shaders against the float64 numpy implementation of the same algorithm."""
+import numpy as np
+import pytest
+
+import lsao_gl
+from lsao_gl import analytic, reference
+from lsao_gl.projection import orthographic, with_guard_band
+
+CASES = [
+    dict(),
+    dict(directions=4),
+    dict(directions=10, radius=2.0),
+    dict(falloff="quadratic", radius=0.8),
+    dict(line_spacing=2.0, sample_spacing=2),
+    dict(line_spacing=1.5, sample_spacing=3, directions=6),
+    dict(stack_capacity=2),
+    dict(directions=64, stack_capacity=64),
+]
+
+
+def _compare(frame, ctx, use_normals=False, **settings):
+    s = lsao_gl.Settings(**settings)
+    normals = frame.normals if use_normals else None
+    gpu = lsao_gl.ambient_obscurance(frame.depth, frame.projection, normals=normals, ctx=ctx, **settings)
+    view_z = reference.linearize(frame.depth, frame.projection)
+    ref = lsao_gl.reference_obscurance(view_z, frame.projection, s, normals=normals)
+    return gpu, ref
+
+
+@pytest.mark.parametrize("settings", CASES, ids=[str(c) for c in CASES])
+@pytest.mark.parametrize("use_normals", [False, True], ids=["depth", "normals"])
+def test_shader_matches_reference(ctx, demo_frame, settings, use_normals):
+    gpu, ref = _compare(demo_frame, ctx, use_normals, **settings)
+    assert gpu.shape == ref.shape
+    diff = np.abs(gpu - ref)
+    # float32 vs float64: measured max 5e-7 on the default case. A flipped stack decision
+    # (a near-tie in float32) may change a few pixels more; bound their share and size.
+    assert np.mean(diff > 1e-4) < 0.002
+    assert diff.max() < 0.05
+    assert ref.min() < 0.9   # the scene is non-trivial: something is occluded
+
+
+def test_guard_band_matches_reference(ctx):
+    size, g = (64, 48), 6
+    cam = analytic.default_camera(size)
+    wide = analytic.Camera(cam.view, with_guard_band(cam.projection, size, g))
+    frame = analytic.demo_scene().render(wide, (size[0] + 2 * g, size[1] + 2 * g))
+    gpu, ref = _compare(frame, ctx, guard_band=g)
+    assert gpu.shape == (size[1], size[0])
+    assert np.abs(gpu - ref).max() < 1e-4
+
+
+def test_orthographic_matches_reference(ctx):
+    size = (64, 48)
+    cam = analytic.Camera(analytic.look_at((0, 2.0, 3.0), (0, 0.5, -2.0)), orthographic(2.5, 64 / 48, 0.1, 20))
+    frame = analytic.demo_scene().render(cam, size)
+    gpu, ref = _compare(frame, ctx, True)
+    assert np.abs(gpu - ref).max() < 1e-4
+    assert ref.min() < 0.9
+
+
+def test_layout_covers_every_texel_once():
+    from lsao_gl.layout import orientations
+    w, h = 37, 23
+    for o in orientations(16, 1.0, 1, (w, h)):
+        hits = np.zeros((h, w), int)
+        major, minor = (w, h) if o.axis == 0 else (h, w)
+        for line in range(o.line_count):
+            lo, hi = o.samples(line, major, minor, 1)
+            for k in range(lo, hi + 1):
+                r = o.row(line, k)
+                x, y = (k, r) if o.axis == 0 else (r, k)
+                hits[y, x] += 1
+        assert (hits == 1).all(), o
+
+
+def test_layout_sample_ranges_are_exact():
+    from lsao_gl.layout import orientations
+    w, h = 29, 41
+    for o in orientations(12, 1.5, 2, (w, h)):
+        major, minor = (w, h) if o.axis == 0 else (h, w)
+        for line in range(o.line_count):
+            inside = [k for k in range(0, major, 1) if k * 2 < major and 0 <= o.row(line, k * 2) < minor]
+            lo, hi = o.samples(line, major, minor, 2)
+            assert (list(range(lo, hi + 1)) == inside), (o, line)
