@@ -6,8 +6,10 @@
 //   The linear view-z texture holds view-space z (negative in front of a perspective eye);
 //   sky is stored as SKY_Z so that one comparison tells it apart from any real point.
 
-const float SKY_Z = 3.0e38;
-bool is_sky(float z) { return !(z < 1.0e37); }   // also true for NaN
+// Not near FLT_MAX: llvmpipe evaluates masked-off branches too, and 1 / 3e38 is a denormal
+// (a micro-code assist per operation on x86); 1e30 keeps every such by-product normal or inf.
+const float SKY_Z = 1.0e30;
+bool is_sky(float z) { return !(z < 1.0e29); }   // also true for NaN
 
 // Projection, math convention (clip = M * view): only these entries may be non-zero
 // besides the fixed zeros checked on the host.
@@ -38,7 +40,12 @@ vec3 toward_eye(vec3 p) {
 
 uniform float u_radius;       // view-space units
 
-layout(binding = 0) uniform sampler2D u_view_z;   // written by linearize.comp
+// View z per input texel, row-major, written by linearize.comp. A storage buffer rather than
+// a texture: the passes fetch single texels by integer index, and on software renderers a
+// buffer load is far cheaper than a trip through the texture sampler.
+layout(std430, binding = 2) buffer ViewZ { float view_z[]; };
+
+float fetch_z(ivec2 texel) { return view_z[texel.y * u_input_size.x + texel.x]; }
 
 float falloff(float dist) {
     float r2 = u_radius * u_radius;
@@ -112,6 +119,15 @@ int record_index(int orientation, ivec2 texel) {
     return (orientation * u_output_size.y + q.y) * u_output_size.x + q.x;
 }
 
+// Workgroups are visited in a scrambled order (a bijective stride through them): neighbouring
+// lines and tiles often share work (sky above, geometry below), and schedulers that hand each
+// thread a contiguous range of workgroups (llvmpipe) would otherwise put all of it on one core.
+uniform int u_group_stride;   // coprime with gl_NumWorkGroups.x
+
+int scrambled_group() {
+    return int((uint(gl_WorkGroupID.x) * uint(u_group_stride)) % gl_NumWorkGroups.x);
+}
+
 // Orientation of a global line index (lines of all orientations are numbered consecutively).
 int orientation_of_line(int global_line) {
     int o = 0;
@@ -133,7 +149,7 @@ float line_sample(Orientation o, int line, int u, ivec2 texel, out vec2 centre) 
     int fixed_pos = line * o.layout_.z + o.layout_.y * u + o.layout_.w - FIX_ONE / 2;
     float minor = float(fixed_pos) / float(FIX_ONE);          // texel-index coordinate
     centre = (o.layout_.x == 0 ? vec2(float(u), minor) : vec2(minor, float(u))) + 0.5;
-    float z = texelFetch(u_view_z, texel, 0).r;
+    float z = fetch_z(texel);
     if (is_sky(z)) return z;
     int row = o.layout_.x == 0 ? texel.y : texel.x;
     float offset = minor - float(row);                         // in [-0.5, 0.5)
@@ -141,7 +157,7 @@ float line_sample(Orientation o, int line, int u, ivec2 texel, out vec2 centre) 
     int other_row = offset >= 0.0 ? row + 1 : row - 1;
     if (other_row < 0 || other_row >= minor_size) other_row = 2 * row - other_row;  // extrapolate
     if (offset == 0.0 || other_row < 0 || other_row >= minor_size) return z;
-    float z2 = texelFetch(u_view_z, texel_of(o, u, other_row), 0).r;
+    float z2 = fetch_z(texel_of(o, u, other_row));
     if (is_sky(z2) || abs(1.0 - z2 / z) >= u_depth_tolerance) return z;
     float t = offset / float(other_row - row);                  // in [-0.5, 0.5]
     if (u_proj_w.x == 0.0) return mix(z, z2, t);

@@ -2,17 +2,20 @@
 // nearest lines at the two nearest sample columns, weighted by distance and depth agreement,
 // then averages the orientations. AO out: visibility V = 1 - obscurance in [0, 1].
 #version 430
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = 64) in;   // one 8x8 tile per workgroup
 #include "common.glsl"
 
 layout(std430, binding = 0) readonly buffer Records { float records[]; };
 layout(r32f, binding = 0) uniform writeonly image2D u_visibility;
 
 void main() {
-    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+    int tiles_x = (u_output_size.x + 7) / 8;
+    int tile = scrambled_group();
+    ivec2 pixel = ivec2(tile % tiles_x, tile / tiles_x) * 8
+                + ivec2(gl_LocalInvocationID.x % 8u, gl_LocalInvocationID.x / 8u);
     if (any(greaterThanEqual(pixel, u_output_size))) return;
     ivec2 texel = pixel + u_guard;
-    float z = texelFetch(u_view_z, texel, 0).r;
+    float z = fetch_z(texel);
     if (is_sky(z)) {
         imageStore(u_visibility, pixel, vec4(1.0));
         return;
@@ -36,11 +39,13 @@ void main() {
             for (int dl = 0; dl < 2; ++dl) {
                 int line = below + dl;
                 if (line < 0 || line >= o.extent.x) continue;
-                ivec2 tap = texel_of(o, u, line_row(o, line, u));
+                int row = line_row(o, line, u);
+                float w_minor = 1.0 - abs(float(row - uv.y)) / line_spacing;
+                if (w_minor <= 0.0) continue;
+                ivec2 tap = texel_of(o, u, row);
                 if (!in_output(tap)) continue;
-                float w_minor = 1.0 - abs(float(line_row(o, line, u) - uv.y)) / line_spacing;
-                float tz = texelFetch(u_view_z, tap, 0).r;
-                if (w_minor <= 0.0 || is_sky(tz)) continue;
+                float tz = fetch_z(tap);
+                if (is_sky(tz)) continue;
                 float w_depth = 1.0 - abs(1.0 - tz / z) / u_depth_tolerance;
                 if (w_depth <= 0.0) continue;
                 float w = w_major * w_minor * w_depth;

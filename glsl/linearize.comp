@@ -5,13 +5,12 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "common.glsl"
 
 layout(binding = 1) uniform sampler2D u_depth;
-layout(r32f, binding = 0) uniform writeonly image2D u_view_z_out;
 uniform float u_far_depth;    // window depth of the far plane: 1 (standard) or 0 (reversed Z)
 
 float view_z_of(float d) {
 #if LINEAR_DEPTH
     // Distance along the view axis; anything not positive and finite is sky.
-    if (!(d > 0.0 && d < 1.0e37)) return SKY_Z;
+    if (!(d > 0.0 && d < 1.0e29)) return SKY_Z;
     return -d;
 #else
     if (!(d >= 0.0 && d <= 1.0) || d == u_far_depth) return SKY_Z;
@@ -19,7 +18,7 @@ float view_z_of(float d) {
     float den = ndc * u_proj_w.x - u_proj_z.x;
     float z = (u_proj_z.y - ndc * u_proj_w.y) / den;
     float w = u_proj_w.x * z + u_proj_w.y;
-    if (!(abs(z) < 1.0e37) || !(w > 0.0)) return SKY_Z;   // at infinity or behind the eye
+    if (!(abs(z) < 1.0e29) || !(w > 0.0)) return SKY_Z;   // at infinity or behind the eye
     return z;
 #endif
 }
@@ -28,5 +27,5 @@ void main() {
     ivec2 texel = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(texel, u_input_size))) return;
     float d = texelFetch(u_depth, texel, 0).r;
-    imageStore(u_view_z_out, texel, vec4(view_z_of(d)));
+    view_z[texel.y * u_input_size.x + texel.x] = view_z_of(d);
 }

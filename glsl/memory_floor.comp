@@ -23,7 +23,7 @@ void walk(Orientation o, int orientation, int line, ivec2 ks, int sign) {
 }
 
 void main() {
-    int global_line = int(gl_GlobalInvocationID.x);
+    int global_line = scrambled_group() * int(gl_WorkGroupSize.x) + int(gl_LocalInvocationID.x);
     if (global_line >= u_total_lines) return;
     int orientation = orientation_of_line(global_line);
     Orientation o = orientations[orientation];

@@ -57,9 +57,17 @@ void sweep(Orientation o, int orientation, int line, ivec2 ks, int sign) {
     for (int k = sign > 0 ? ks.x : ks.y; k != k_end; k += sign) {
         int u = k * u_sample_spacing;
         ivec2 texel = texel_of(o, u, line_row(o, line, u));
+        // Skip a run of sky in this tight loop rather than in the full step below.
+        float z = fetch_z(texel);
+        while (is_sky(z) && k + sign != k_end) {
+            k += sign;
+            u = k * u_sample_spacing;
+            texel = texel_of(o, u, line_row(o, line, u));
+            z = fetch_z(texel);
+        }
+        if (is_sky(z)) break;
         vec2 centre;
-        float z = line_sample(o, line, u, texel, centre);
-        if (is_sky(z)) continue;
+        z = line_sample(o, line, u, texel, centre);
         vec3 p = view_position(centre, z);
         vec3 e = toward_eye(p);
         Occluder best = Occluder(-1.0, 0.0);
@@ -90,7 +98,7 @@ void sweep(Orientation o, int orientation, int line, ivec2 ks, int sign) {
 }
 
 void main() {
-    int global_line = int(gl_GlobalInvocationID.x);
+    int global_line = scrambled_group() * int(gl_WorkGroupSize.x) + int(gl_LocalInvocationID.x);
     if (global_line >= u_total_lines) return;
     int orientation = orientation_of_line(global_line);
     Orientation o = orientations[orientation];

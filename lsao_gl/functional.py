@@ -6,7 +6,7 @@ import weakref
 import moderngl
 import numpy as np
 
-from .context import create_context
+from .context import check_context, create_context
 from .lsao_pass import LSAOPass
 from .projection import Projection
 from .settings import make_settings
@@ -72,6 +72,7 @@ def ambient_obscurance(depth: np.ndarray, projection, *, normals: np.ndarray | N
     if h - 2 * g < 1 or w - 2 * g < 1:
         raise ValueError(f"guard_band {g} leaves nothing of a {w}x{h} depth image")
     ctx = ctx or default_context()
+    check_context(ctx)
     with LSAOPass(ctx, (w - 2 * g, h - 2 * g), settings=s, shaders=_shaders(ctx)) as ao:
         depth_tex = ctx.texture((w, h), 1, depth.tobytes(), dtype="f4")
         normal_tex = None if normals is None else ctx.texture((w, h), 3, normals.tobytes(), dtype="f4")

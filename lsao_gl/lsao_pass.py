@@ -1,6 +1,7 @@
 """The LSAO pass: depth in -> linearize -> sweep -> gather -> visibility texture out."""
 from __future__ import annotations
 
+import math
 import time
 
 import moderngl
@@ -58,13 +59,12 @@ class LSAOPass:
         self.orientations = layout.orientations(s.directions, s.line_spacing, s.sample_spacing, self.input_size)
         self.total_lines = layout.total_lines(self.orientations)
         ctx = self.ctx
-        self.view_z = ctx.texture(self.input_size, 1, dtype="f4")
-        self.view_z.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self._view_z = ctx.buffer(reserve=4 * self.input_size[0] * self.input_size[1])
         self.visibility = ctx.texture(self.size, 1, dtype="f4")
         self.visibility.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self._records = ctx.buffer(reserve=4 * len(self.orientations) * w * h)
         self._orient_buffer = ctx.buffer(layout.pack(self.orientations))
-        self._objects = [self.view_z, self.visibility, self._records, self._orient_buffer]
+        self._objects = [self._view_z, self.visibility, self._records, self._orient_buffer]
 
     def _free(self) -> None:
         for obj in self._objects:
@@ -172,9 +172,25 @@ class LSAOPass:
             if name in program:
                 program[name].value = value
 
+    @property
+    def timer(self) -> str:
+        """How :attr:`timings` are measured: ``"gpu"`` (timer queries) or ``"cpu"``
+        (perf_counter around dispatch + finish, on software renderers where queries mean
+        nothing because compute runs synchronously inside the dispatch)."""
+        renderer = self.ctx.info.get("GL_RENDERER", "").lower()
+        return "cpu" if any(w in renderer for w in ("llvmpipe", "softpipe", "swiftshader")) else "gpu"
+
     def _stage(self, name: str, program, groups) -> None:
+        if "u_group_stride" in program:
+            program["u_group_stride"].value = _coprime_stride(groups[0])
         if not self.profile:
             program.run(*groups)
+            return
+        if self.timer == "gpu":
+            query = self.ctx.query(time=True)
+            with query:
+                program.run(*groups)
+            self.timings[name] = query.elapsed / 1e6
             return
         self.ctx.finish()
         start = time.perf_counter()
@@ -194,14 +210,13 @@ class LSAOPass:
             self._set_common(lin, projection)
             sampler.use(1)
             depth.use(1)
-            self.view_z.bind_to_image(0, read=False, write=True)
+            self._view_z.bind_to_storage_buffer(2)
             self._stage("linearize", lin, ((iw + 7) // 8, (ih + 7) // 8))
-            self.ctx.memory_barrier(moderngl.TEXTURE_FETCH_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
+            self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
             # sweep
             sweep = self._program("sweep.comp", USE_NORMALS=int(normals is not None),
                                   STACK_CAPACITY=s.stack_capacity, **falloff)
             self._set_common(sweep, projection)
-            self.view_z.use(0)
             if normals is not None:
                 sampler.use(1)
                 normals.use(1)
@@ -214,9 +229,10 @@ class LSAOPass:
             gather = self._program("gather.comp", **falloff)
             self._set_common(gather, projection)
             self.visibility.bind_to_image(0, read=False, write=True)
-            self._stage("gather", gather, ((self.size[0] + 7) // 8, (self.size[1] + 7) // 8))
+            self._stage("gather", gather, (((self.size[0] + 7) // 8) * ((self.size[1] + 7) // 8),))
+            # The app samples or reads the result next.
             self.ctx.memory_barrier(moderngl.TEXTURE_FETCH_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT
-                                    | moderngl.TEXTURE_UPDATE_BARRIER_BIT)
+                                    | moderngl.TEXTURE_UPDATE_BARRIER_BIT | moderngl.FRAMEBUFFER_BARRIER_BIT)
         finally:
             sampler.clear(1)
         if self.profile:
@@ -227,7 +243,7 @@ class LSAOPass:
         view z of the previous :meth:`run`."""
         program = self._program("memory_floor.comp")
         self._set_common(program, Projection(projection))
-        self.view_z.use(0)
+        self._view_z.bind_to_storage_buffer(2)
         self._records.bind_to_storage_buffer(0)
         self._orient_buffer.bind_to_storage_buffer(1)
         self._stage("memory_floor", program, ((self.total_lines + 63) // 64,))
@@ -235,6 +251,14 @@ class LSAOPass:
     def read(self) -> np.ndarray:
         """The visibility as a float32 (height, width) array, row 0 = bottom."""
         return np.frombuffer(self.visibility.read(), dtype=np.float32).reshape(self.size[1], self.size[0]).copy()
+
+
+def _coprime_stride(n: int) -> int:
+    """A stride near n / golden ratio that is coprime with n: a bijective scramble of 0..n-1."""
+    stride = max(1, int(n * 0.6180339887))
+    while math.gcd(stride, n) != 1:
+        stride += 1
+    return stride
 
 
 def _check_size(size) -> tuple:

@@ -17,7 +17,7 @@ class ShaderError(RuntimeError):
     """A shader failed to compile; ``file`` and ``line`` point into ``glsl/``."""
 
     def __init__(self, message: str, file: str | None = None, line: int | None = None) -> None:
-        where = f"{file}:{line}: " if file else ""
+        where = f"{file}:{line}: " if file and line else f"{file}: " if file else ""
         super().__init__(where + message)
         self.file, self.line = file, line
 

@@ -1,0 +1,159 @@
+"""``lsao bench``: per-stage timings of the pass, printed as tables and written as markdown.
+
+On llvmpipe every time is CPU time (perf_counter around dispatch + finish); on a GPU the
+pass uses timer queries. Compare ratios within one run, not absolute times across machines.
+"""
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import statistics
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from . import analytic
+from .context import create_context
+from .lsao_pass import LSAOPass
+
+RESOLUTIONS = [(640, 360), (1280, 720), (1920, 1080)]
+QUICK_RESOLUTIONS = [(160, 90), (320, 180)]
+RADII = [0.05, 0.15, 0.5, 1.5, 5.0]
+RADIUS = 0.5
+
+
+def _machine(ctx) -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (f"{ctx.info['GL_RENDERER']} ({ctx.info['GL_VERSION']}); CPU {cpu}, {os.cpu_count()} cores; "
+            f"{platform.system()} {platform.release()}; {datetime.date.today().isoformat()}")
+
+
+class _Bench:
+    def __init__(self, ctx, repeats: int) -> None:
+        self.ctx, self.repeats = ctx, repeats
+        self.frames: dict = {}
+
+    def frame(self, size):
+        if size not in self.frames:
+            self.frames[size] = analytic.demo_scene().render(analytic.default_camera(size), size)
+        return self.frames[size]
+
+    def measure(self, size, depth=None, memory_floor=False, **settings) -> dict:
+        """{stage: (median, min)} in ms over `repeats` runs after one warm-up."""
+        frame = self.frame(size)
+        data = frame.depth if depth is None else depth
+        tex = self.ctx.texture(size, 1, np.ascontiguousarray(data).tobytes(), dtype="f4")
+        samples: dict = {}
+        with LSAOPass(self.ctx, size, **settings) as ao:
+            ao.profile = True
+            for i in range(self.repeats + 1):
+                ao.run(tex, frame.projection, linear_depth=False)
+                if memory_floor:
+                    ao.run_memory_floor(frame.projection)
+                if i:
+                    for k, v in ao.timings.items():
+                        samples.setdefault(k, []).append(v)
+            self.timer = ao.timer
+        tex.release()
+        return {k: (statistics.median(v), min(v)) for k, v in samples.items()}
+
+
+def _table(header, rows) -> list:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return lines
+
+
+def _ms(t) -> str:
+    return f"{t[0]:.1f} ({t[1]:.1f})"
+
+
+def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = False) -> int:
+    ctx = create_context()
+    bench = _Bench(ctx, repeats)
+    resolutions = QUICK_RESOLUTIONS if quick else RESOLUTIONS
+    mid = resolutions[-2]
+    steps = len(resolutions) + len(RADII) + 2
+    progress = tqdm(total=steps, desc="lsao bench", unit="case", leave=False)
+
+    res_rows, floor_rows, per_px = [], [], []
+    for size in resolutions:
+        t = bench.measure(size, memory_floor=True, radius=RADIUS)
+        px = size[0] * size[1]
+        per_px.append(t["total"][0] * 1e6 / px)
+        res_rows.append([f"{size[0]}x{size[1]}", _ms(t["linearize"]), _ms(t["sweep"]), _ms(t["gather"]),
+                         _ms(t["total"]), f"{per_px[-1]:.1f}"])
+        floor_rows.append([f"{size[0]}x{size[1]}", _ms(t["sweep"]), _ms(t["memory_floor"]),
+                           f"{t['sweep'][0] / t['memory_floor'][0]:.2f}"])
+        progress.update()
+
+    radius_rows, radius_sweeps = [], []
+    for r in RADII:
+        t = bench.measure(mid, radius=r)
+        radius_sweeps.append(t["sweep"][0])
+        radius_rows.append([r, _ms(t["sweep"]), _ms(t["gather"]), _ms(t["total"])])
+        progress.update()
+
+    frame = bench.frame(mid)
+    half = frame.depth.copy()
+    half[mid[1] // 2:] = 1.0      # top half (GL rows) is sky
+    full_t = bench.measure(mid, radius=RADIUS)
+    progress.update()
+    half_t = bench.measure(mid, depth=half, radius=RADIUS)
+    progress.update()
+    progress.close()
+
+    spread = (max(radius_sweeps) - min(radius_sweeps)) / statistics.median(radius_sweeps)
+    lines = [
+        "# lsao_gl benchmark",
+        "",
+        f"Machine: {_machine(ctx)}.",
+        f"Timer: {bench.timer} ({'timer queries' if bench.timer == 'gpu' else 'perf_counter around dispatch + glFinish; llvmpipe runs compute synchronously'}).",
+        f"Scene: the built-in analytic demo (floor, wall, box, sphere, pillar), K = 16, radius {RADIUS} unless stated, "
+        f"line and sample spacing 1, stack capacity 16, depth only. Median (min) of {repeats} runs after one warm-up, ms.",
+        "",
+        "## Stages by resolution",
+        "",
+        *_table(["resolution", "linearize", "sweep", "gather", "total", "ns / pixel"], res_rows),
+        "",
+        f"Time per pixel varies by {100 * (max(per_px) - min(per_px)) / min(per_px):.0f} % across resolutions.",
+        "",
+        "## Sweep against its memory floor",
+        "",
+        "The floor kernel walks the same lines, reads the same depths and writes the same records without the "
+        "stack logic.",
+        "",
+        *_table(["resolution", "sweep", "memory floor", "sweep / floor"], floor_rows),
+        "",
+        f"## Radius sweep ({mid[0]}x{mid[1]}, {RADII[-1] / RADII[0]:.0f}x range)",
+        "",
+        *_table(["radius", "sweep", "gather", "total"], radius_rows),
+        "",
+        f"Sweep cost spread over the radii: {100 * spread:.1f} % of the median.",
+        "",
+        f"## Sky costs nothing ({mid[0]}x{mid[1]})",
+        "",
+        *_table(["frame", "linearize", "sweep", "gather", "total"],
+                [["no sky", _ms(full_t["linearize"]), _ms(full_t["sweep"]), _ms(full_t["gather"]), _ms(full_t["total"])],
+                 ["half sky", _ms(half_t["linearize"]), _ms(half_t["sweep"]), _ms(half_t["gather"]), _ms(half_t["total"])]]),
+        "",
+        f"Half sky / no sky: {half_t['total'][0] / full_t['total'][0]:.2f} of the time.",
+        "",
+    ]
+    text = "\n".join(lines)
+    print(text)
+    if out is not None:
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text)
+        print(f"wrote {out}")
+    return 0
