@@ -114,9 +114,10 @@ bool in_output(ivec2 texel) {
     return all(greaterThanEqual(q, ivec2(0))) && all(lessThan(q, u_output_size));
 }
 
+// Records are interleaved per pixel: the gather reads a pixel's orientations from one cache line.
 int record_index(int orientation, ivec2 texel) {
     ivec2 q = texel - u_guard;
-    return (orientation * u_output_size.y + q.y) * u_output_size.x + q.x;
+    return (q.y * u_output_size.x + q.x) * u_orientation_count + orientation;
 }
 
 // Workgroups are visited in a scrambled order (a bijective stride through them): neighbouring

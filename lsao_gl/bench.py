@@ -96,10 +96,11 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
                            f"{t['sweep'][0] / t['memory_floor'][0]:.2f}"])
         progress.update()
 
-    radius_rows, radius_sweeps = [], []
+    radius_rows, radius_sweeps, radius_totals = [], [], []
     for r in RADII:
         t = bench.measure(mid, radius=r)
-        radius_sweeps.append(t["sweep"][0])
+        radius_sweeps.append(t["sweep"][1])   # min: robust to a busy machine
+        radius_totals.append(t["total"][1])
         radius_rows.append([r, _ms(t["sweep"]), _ms(t["gather"]), _ms(t["total"])])
         progress.update()
 
@@ -113,6 +114,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
     progress.close()
 
     spread = (max(radius_sweeps) - min(radius_sweeps)) / statistics.median(radius_sweeps)
+    total_spread = (max(radius_totals) - min(radius_totals)) / statistics.median(radius_totals)
     lines = [
         "# lsao_gl benchmark",
         "",
@@ -138,7 +140,10 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         "",
         *_table(["radius", "sweep", "gather", "total"], radius_rows),
         "",
-        f"Sweep cost spread over the radii: {100 * spread:.1f} % of the median.",
+        f"Sweep cost spread over the radii (min of runs): {100 * spread:.1f} % of the median. The pop rule's "
+        "falloff weights make stacks a little deeper at large radii (more stack entries survive); the cost "
+        "per step stays bounded. Whole frame: "
+        f"{100 * total_spread:.1f} %.",
         "",
         f"## Sky costs nothing ({mid[0]}x{mid[1]})",
         "",
