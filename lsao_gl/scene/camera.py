@@ -1,0 +1,84 @@
+"""An orbit/fly camera framed from scene bounds. Matrices are in the math convention
+(``clip = projection @ view @ world``); world space is y up."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..projection import orthographic, perspective
+
+
+@dataclass
+class Camera:
+    """Looks at ``target`` from ``distance`` along the direction given by ``yaw`` (about +y)
+    and ``pitch`` (degrees). Orbit turns around the target; fly moves eye and target together."""
+
+    target: np.ndarray
+    distance: float
+    yaw: float = 30.0
+    pitch: float = 25.0
+    fov_y: float = 50.0
+    orthographic: bool = False
+    scene_radius: float = 1.0
+
+    @classmethod
+    def framing(cls, bounds, yaw: float = 30.0, pitch: float = 25.0, fov_y: float = 50.0,
+                orthographic: bool = False) -> "Camera":
+        """A camera that shows the whole box ``bounds`` = (min, max)."""
+        lo, hi = np.asarray(bounds, np.float64)
+        radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-6)
+        distance = radius / math.sin(math.radians(fov_y) / 2.0) * 1.05
+        return cls((lo + hi) / 2.0, distance, yaw, pitch, fov_y, orthographic, radius)
+
+    def forward(self) -> np.ndarray:
+        yaw, pitch = math.radians(self.yaw), math.radians(self.pitch)
+        return -np.array([math.cos(pitch) * math.sin(yaw), math.sin(pitch), math.cos(pitch) * math.cos(yaw)])
+
+    @property
+    def eye(self) -> np.ndarray:
+        return np.asarray(self.target, np.float64) - self.forward() * self.distance
+
+    def view(self) -> np.ndarray:
+        f = self.forward()
+        s = np.cross(f, (0.0, 1.0, 0.0))
+        s = s / np.linalg.norm(s) if np.linalg.norm(s) > 1e-9 else np.array([1.0, 0.0, 0.0])
+        u = np.cross(s, f)
+        m = np.eye(4)
+        m[0, :3], m[1, :3], m[2, :3] = s, u, -f
+        m[:3, 3] = -m[:3, :3] @ self.eye
+        return m
+
+    def clip_range(self) -> tuple:
+        far = self.distance + 3.0 * self.scene_radius
+        near = max(far * 1e-4, self.distance - 3.0 * self.scene_radius, 1e-4)
+        return near, far
+
+    def projection(self, aspect: float) -> np.ndarray:
+        near, far = self.clip_range()
+        if self.orthographic:
+            half = self.distance * math.tan(math.radians(self.fov_y) / 2.0)
+            return orthographic(half, aspect, max(near, 1e-3), far)
+        return perspective(self.fov_y, aspect, near, far)
+
+    # ---- interaction (degrees, fractions of the view) ---------------------------------------
+
+    def orbit(self, d_yaw: float, d_pitch: float) -> None:
+        self.yaw = (self.yaw + d_yaw) % 360.0
+        self.pitch = float(np.clip(self.pitch + d_pitch, -89.0, 89.0))
+
+    def pan(self, dx: float, dy: float) -> None:
+        """Move the target across the view by fractions of the visible height."""
+        v = self.view()
+        scale = 2.0 * self.distance * math.tan(math.radians(self.fov_y) / 2.0)
+        self.target = np.asarray(self.target, np.float64) + (-dx * v[0, :3] - dy * v[1, :3]) * scale
+
+    def zoom(self, factor: float) -> None:
+        self.distance = float(np.clip(self.distance * factor, 1e-3 * self.scene_radius, 100.0 * self.scene_radius))
+
+    def fly(self, forward: float, right: float, up: float) -> None:
+        """Move eye and target together, in units of the scene radius."""
+        v = self.view()
+        step = (forward * self.forward() + right * v[0, :3] + up * np.array([0.0, 1.0, 0.0])) * self.scene_radius
+        self.target = np.asarray(self.target, np.float64) + step
