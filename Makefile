@@ -7,14 +7,15 @@ STAMP := $(VENV)/.installed
 $(STAMP): setup.cfg pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[test,scenes]'
+	$(BIN)/pip install -q -e '.[test,viewer]'
 	touch $(STAMP)
 
 .PHONY: install demo test bench
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/lsao render --out out/demo_ao.png --out out/demo_ao.exr
+	$(BIN)/lsao render --demo --out out/demo_lit.png --out out/demo.exr
+	$(BIN)/lsao render --demo --mode ao --out out/demo_ao.png
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

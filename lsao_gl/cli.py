@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-BUILTIN_SCENES = ("demo", "crease")
+from .renderer import MODES
 
 
 def _size(text: str) -> tuple:
@@ -31,11 +31,13 @@ def _out_path(text: str) -> Path:
 def _add_pass_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("pass settings (see lsao_gl.Settings)")
     g.add_argument("--directions", type=int, default=16, help="sweep directions K, even, 2..64 (default 16)")
-    g.add_argument("--radius", type=float, default=0.5, help="falloff radius in view-space units (default 0.5)")
+    g.add_argument("--radius", type=float, default=1.0, help="falloff radius in scene units (default 1)")
     g.add_argument("--falloff", choices=("inverse_square", "quadratic"), default="inverse_square")
     g.add_argument("--line-spacing", type=float, default=1.0, help="pixels between lines (default 1)")
     g.add_argument("--sample-spacing", type=int, default=1, help="pixels between samples (default 1)")
     g.add_argument("--stack-capacity", type=int, default=16, help="occluders kept per line (default 16)")
+    g.add_argument("--guard-band", type=int, default=None,
+                   help="texels per side rendered beyond the image (default: 10%% of the smaller side)")
     g.add_argument("--no-normals", action="store_true", help="depth only (the paper's fixed tangent)")
 
 
@@ -45,27 +47,72 @@ def _settings(args) -> dict:
                 stack_capacity=args.stack_capacity)
 
 
-def render(args) -> int:
-    from . import analytic, ambient_obscurance
-    from .image_io import save_image
+def _load(args):
+    from .scene import courtyard, load_scene
 
-    scene = analytic.demo_scene() if args.scene == "demo" else analytic.crease_scene()
-    frame = scene.render(analytic.default_camera(args.size), args.size)
-    normals = None if args.no_normals else frame.normals
-    ao = ambient_obscurance(frame.depth, frame.projection, normals=normals, **_settings(args))
-    images = {
-        "ao": ao,
-        "depth": np.where(np.isnan(frame.view_z), 0.0, -frame.view_z / np.nanmax(-frame.view_z)),
-        "normals": frame.normals * 0.5 + 0.5,
-    }
-    for path in args.out:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        channels = {"image": images[args.mode], "AO": ao}
+    if args.demo or args.scene is None:
+        return courtyard()
+    return load_scene(args.scene)
+
+
+def _camera(args, scene):
+    from .scene import Camera
+
+    camera = Camera.framing(scene.bounds, yaw=args.yaw, pitch=args.pitch, fov_y=args.fov, orthographic=args.ortho)
+    camera.zoom(args.zoom)
+    return camera
+
+
+def render(args) -> int:
+    from tqdm import tqdm
+
+    w, h = args.size
+    guard = round(0.1 * min(w, h)) if args.guard_band is None else args.guard_band
+    with tqdm(total=4, desc="lsao render", unit="step", leave=False, disable=args.quiet) as steps:
+        return _render(args, steps, guard)
+
+
+def _render(args, steps, guard) -> int:
+    from .context import create_context
+    from .image_io import save_image
+    from .projection import Projection
+    from .renderer import Renderer
+
+    w, h = args.size
+    steps.set_postfix_str("loading scene")
+    scene = _load(args)
+    steps.update()
+    ctx = create_context()
+    steps.set_postfix_str(f"uploading {scene.triangle_count} triangles")
+    renderer = Renderer(ctx, scene, args.size, use_normals=not args.no_normals, guard_band=guard, **_settings(args))
+    steps.update()
+    try:
+        camera = _camera(args, scene)
+        steps.set_postfix_str(f"rendering {args.mode}")
+        renderer.render(camera, args.mode)
+        image = renderer.read() / 255.0
+        channels = {"image": image, "R": image[..., 0], "G": image[..., 1], "B": image[..., 2]}
+        if renderer.last_stages.ao:
+            channels["AO"] = renderer.ao.read()
         if args.extra_channels:
-            channels.update({"Z": np.nan_to_num(frame.view_z, nan=np.inf), "N.X": frame.normals[..., 0],
-                             "N.Y": frame.normals[..., 1], "N.Z": frame.normals[..., 2]})
-        save_image(path, channels, bits=args.bits)
-        print(f"wrote {path} ({args.size[0]}x{args.size[1]}, mode {args.mode}, mean AO {ao.mean():.4f})")
+            g = guard
+            depth = np.frombuffer(renderer.gbuffer.depth.read(), np.float32).reshape(h + 2 * g, w + 2 * g)[g:g + h, g:g + w]
+            projection = renderer.gbuffer.projection(camera.projection(w / h))
+            channels["Z"] = np.nan_to_num(Projection(projection).view_z(depth), nan=np.inf).astype(np.float32)
+            if renderer.last_stages.normals:
+                n = np.frombuffer(renderer.gbuffer.normals.read(), np.float16).reshape(h + 2 * g, w + 2 * g, 4)
+                n = n[g:g + h, g:g + w].astype(np.float32)
+                channels.update({"N.X": n[..., 0], "N.Y": n[..., 1], "N.Z": n[..., 2]})
+        steps.update()
+        steps.set_postfix_str("writing")
+        for path in args.out:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            save_image(path, channels, bits=args.bits)
+        steps.update()
+        for path in args.out:
+            print(f"wrote {path} ({w}x{h}, {scene.name}, mode {args.mode})")
+    finally:
+        renderer.release()
     return 0
 
 
@@ -73,14 +120,25 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="lsao", description="Line-Sweep Ambient Obscurance for moderngl")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    r = sub.add_parser("render", help="render AO of a built-in scene to PNG and/or EXR")
-    r.add_argument("--scene", choices=BUILTIN_SCENES, default="demo", help="built-in analytic scene (default demo)")
+    r = sub.add_parser("render", help="render a scene (OBJ, glTF/GLB, PLY, STL) with AO to PNG and/or EXR",
+                       description="Render SCENE (or the built-in courtyard demo) headless. EXR files hold the "
+                                   "image as float R, G, B plus the float AO; PNG holds the image.")
+    r.add_argument("scene", nargs="?", type=Path, help="scene file; omit (or --demo) for the built-in courtyard")
+    r.add_argument("--demo", action="store_true", help="render the built-in courtyard demo")
     r.add_argument("--out", type=_out_path, action="append", required=True,
                    help="output file, .png or .exr (repeat for several)")
     r.add_argument("--size", type=_size, default=(960, 540), help="WxH (default 960x540)")
-    r.add_argument("--mode", choices=("ao", "depth", "normals"), default="ao", help="what PNG shows (default ao)")
+    r.add_argument("--mode", choices=MODES, default="lit",
+                   help="lit (default), lit_no_ao, ao, depth, normals or split (left without AO, right with)")
     r.add_argument("--bits", type=int, choices=(8, 16), default=8, help="PNG bit depth (default 8)")
-    r.add_argument("--extra-channels", action="store_true", help="EXR: add view z and normals channels")
+    r.add_argument("--extra-channels", action="store_true", help="EXR: add view z (Z) and normals (N.X, N.Y, N.Z)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    c = r.add_argument_group("camera (framed from the scene bounds)")
+    c.add_argument("--yaw", type=float, default=30.0, help="degrees about +y (default 30)")
+    c.add_argument("--pitch", type=float, default=25.0, help="degrees above the horizon (default 25)")
+    c.add_argument("--zoom", type=float, default=0.65, help="distance as a fraction of the framing distance")
+    c.add_argument("--fov", type=float, default=50.0, help="vertical field of view, degrees (default 50)")
+    c.add_argument("--ortho", action="store_true", help="orthographic projection")
     _add_pass_options(r)
 
     b = sub.add_parser("bench", help="time the pass per stage; writes a markdown report")
@@ -94,7 +152,7 @@ def main(argv=None) -> int:
             return render(args)
         from .bench import run_benchmarks
         return run_benchmarks(out=args.out, repeats=args.repeats, quick=args.quick)
-    except (ValueError, TypeError, OSError, RuntimeError) as exc:
+    except (ValueError, TypeError, OSError, RuntimeError) as exc:   # SceneError is a ValueError
         print(f"lsao: error: {exc}", file=sys.stderr)
         return 2
 

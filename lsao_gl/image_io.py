@@ -23,7 +23,11 @@ def save_png(path, image: np.ndarray, bits: int = 8) -> None:
     elif a.ndim == 2:
         Image.fromarray(np.round(a * 65535).astype(np.uint16)).save(path)
     else:
-        raise ValueError("16-bit PNG is supported for single-channel images only; use EXR for colour")
+        import png   # pypng: Pillow cannot write 16-bit colour PNGs
+
+        rows = np.round(a * 65535).astype(np.uint16)
+        png.Writer(rows.shape[1], rows.shape[0], greyscale=False, bitdepth=16).write(
+            open(path, "wb"), rows.reshape(rows.shape[0], -1).tolist())
 
 
 def save_exr(path, channels: dict) -> None:
@@ -43,8 +47,16 @@ def load_exr(path) -> dict:
     """Channels of an EXR file as float32 (H, W) arrays in GL row order."""
     import OpenEXR
 
+    out = {}
     with OpenEXR.File(str(path)) as f:
-        return {name: np.ascontiguousarray(ch.pixels[::-1].astype(np.float32)) for name, ch in f.channels().items()}
+        for name, ch in f.channels().items():
+            pixels = np.asarray(ch.pixels, np.float32)[::-1]
+            if pixels.ndim == 3:   # OpenEXR groups R, G, B (and A) into one "RGB" entry
+                for i, letter in enumerate(name):
+                    out[letter] = np.ascontiguousarray(pixels[..., i])
+            else:
+                out[name] = np.ascontiguousarray(pixels)
+    return out
 
 
 def save_image(path, channels: dict, bits: int = 8) -> None:

@@ -80,6 +80,22 @@ class ShaderLibrary:
             self._cache[key] = program
         return program
 
+    def program(self, vertex: str, fragment: str, **defines) -> moderngl.Program:
+        """A vertex + fragment program, cached per variant like :meth:`compute`."""
+        key = ((vertex, fragment), tuple(sorted(defines.items())))
+        program = self._cache.get(key)
+        if program is None:
+            vs, vs_origin = expand(vertex, defines, self.root)
+            fs, fs_origin = expand(fragment, defines, self.root)
+            try:
+                program = self.ctx.program(vertex_shader=vs, fragment_shader=fs)
+            except moderngl.Error as exc:
+                text = str(exc)
+                origin, name = (vs_origin, vertex) if "vertex" in text.lower().split("\n", 1)[0] else (fs_origin, fragment)
+                raise _located(text, origin, name) from None
+            self._cache[key] = program
+        return program
+
     def __len__(self) -> int:
         return len(self._cache)
 

@@ -22,6 +22,7 @@ class Camera:
     fov_y: float = 50.0
     orthographic: bool = False
     scene_radius: float = 1.0
+    bounds: np.ndarray | None = None
 
     @classmethod
     def framing(cls, bounds, yaw: float = 30.0, pitch: float = 25.0, fov_y: float = 50.0,
@@ -30,7 +31,7 @@ class Camera:
         lo, hi = np.asarray(bounds, np.float64)
         radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-6)
         distance = radius / math.sin(math.radians(fov_y) / 2.0) * 1.05
-        return cls((lo + hi) / 2.0, distance, yaw, pitch, fov_y, orthographic, radius)
+        return cls((lo + hi) / 2.0, distance, yaw, pitch, fov_y, orthographic, radius, np.stack([lo, hi]))
 
     def forward(self) -> np.ndarray:
         yaw, pitch = math.radians(self.yaw), math.radians(self.pitch)
@@ -51,8 +52,15 @@ class Camera:
         return m
 
     def clip_range(self) -> tuple:
-        far = self.distance + 3.0 * self.scene_radius
-        near = max(far * 1e-4, self.distance - 3.0 * self.scene_radius, 1e-4)
+        """(near, far): tight around the scene bounds, for depth precision."""
+        if self.bounds is None:
+            far = self.distance + 3.0 * self.scene_radius
+            return max(far * 1e-3, self.distance - 3.0 * self.scene_radius), far
+        lo, hi = self.bounds
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        depth = (corners - self.eye) @ self.forward()
+        far = max(float(depth.max()) * 1.01, 1e-3)
+        near = max(float(depth.min()) * 0.99, far * 1e-3, 1e-4 * self.scene_radius)
         return near, far
 
     def projection(self, aspect: float) -> np.ndarray:

@@ -11,7 +11,7 @@ import numpy as np
 
 EXTENSIONS = (".obj", ".gltf", ".glb", ".ply", ".stl", ".off")
 DEFAULT_COLOUR = (0.8, 0.8, 0.8)
-CREASE_ANGLE = 45.0   # degrees: corners whose face turns more than this from the smooth normal get the face's
+CREASE_ANGLE = 40.0   # degrees: corners whose face turns more than this from the smooth normal get the face's
 
 
 class SceneError(ValueError):
@@ -71,16 +71,20 @@ class Scene:
 
 
 def _corner_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Area-weighted smooth vertex normals (np.add.at: linear time), except at corners whose
-    face turns more than CREASE_ANGLE from the smooth normal: there the face normal, so boxes
-    keep hard edges and smooth meshes stay smooth. Returns (F, 3, 3)."""
+    """Angle-weighted smooth vertex normals (independent of how faces are triangulated;
+    np.add.at keeps it linear in the mesh size), except at corners whose face turns more than
+    CREASE_ANGLE from the smooth normal: there the face normal, so boxes keep hard edges and
+    smooth meshes stay smooth. Returns (F, 3, 3)."""
     c = vertices[faces]
-    face_n = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])              # length = 2 * area
+    face_n = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+    unit_face = face_n / np.maximum(np.linalg.norm(face_n, axis=-1, keepdims=True), 1e-30)
     smooth = np.zeros_like(vertices)
     for k in range(3):
-        np.add.at(smooth, faces[:, k], face_n)
+        a = c[:, (k + 1) % 3] - c[:, k]
+        b = c[:, (k + 2) % 3] - c[:, k]
+        cos = np.sum(a * b, axis=-1) / np.maximum(np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1), 1e-30)
+        np.add.at(smooth, faces[:, k], unit_face * np.arccos(np.clip(cos, -1.0, 1.0))[:, None])
     smooth /= np.maximum(np.linalg.norm(smooth, axis=-1, keepdims=True), 1e-30)
-    unit_face = face_n / np.maximum(np.linalg.norm(face_n, axis=-1, keepdims=True), 1e-30)
     corner = smooth[faces]                                               # (F, 3, 3)
     cos = np.sum(corner * unit_face[:, None, :], axis=-1)
     keep = cos >= math.cos(math.radians(CREASE_ANGLE))

@@ -1,0 +1,24 @@
+#version 430
+in vec3 v_normal;
+in vec3 v_colour;
+in float v_view_depth;
+// Linear view depth in float32: 24-bit window depth quantises too coarsely for slopes.
+layout(location = 0) out float out_view_depth;
+#if WRITE_NORMALS
+layout(location = 1) out vec4 out_normal;   // view-space unit normal (float target)
+#endif
+#if WRITE_ALBEDO
+layout(location = 2) out vec4 out_albedo;
+#endif
+
+void main() {
+    out_view_depth = v_view_depth;
+#if WRITE_NORMALS
+    vec3 n = normalize(v_normal);
+    if (!gl_FrontFacing) n = -n;    // two-sided: a back face seen through an open mesh faces us
+    out_normal = vec4(n, 1.0);
+#endif
+#if WRITE_ALBEDO
+    out_albedo = vec4(v_colour, 1.0);
+#endif
+}

@@ -1,0 +1,18 @@
+// G-buffer stage: world-space triangles -> view-space normal and albedo, hardware depth.
+#version 430
+uniform mat4 u_view;
+uniform mat4 u_projection;
+in vec3 in_position;
+in vec3 in_normal;
+in vec3 in_colour;
+out vec3 v_normal;
+out vec3 v_colour;
+out float v_view_depth;
+
+void main() {
+    vec4 view_pos = u_view * vec4(in_position, 1.0);
+    v_normal = mat3(u_view) * in_normal;   // the view matrix is rigid: no inverse transpose needed
+    v_colour = in_colour;
+    v_view_depth = -view_pos.z;
+    gl_Position = u_projection * view_pos;
+}

@@ -1,0 +1,199 @@
+"""A frame: G-buffer -> (LSAO) -> composite, running only the stages the display mode needs.
+
+Display modes: ``lit`` (ambient x AO + a directional light), ``lit_no_ao`` (the same without
+AO: no AO pass runs), ``ao`` (visibility only: no albedo, no lighting, and no normal target when
+the pass runs depth only), ``depth``, ``normals``, ``split`` (left half without AO, right half
+with it).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import moderngl
+import numpy as np
+
+from .gbuffer import GBuffer, SceneBuffers
+from .lsao_pass import LSAOPass
+from .projection import Projection
+from .settings import Settings, make_settings
+from .shaders import ShaderLibrary
+
+MODES = ("lit", "lit_no_ao", "ao", "depth", "normals", "split")
+_MODE_INDEX = {m: i for i, m in enumerate(MODES)}
+LIGHT_DIRECTION = np.array([0.45, 0.8, 0.4])   # world space, toward the light
+
+
+@dataclass(frozen=True)
+class Stages:
+    """What a frame needs: the AO pass, and which G-buffer targets."""
+    ao: bool
+    normals: bool
+    albedo: bool
+
+
+def stages_for(mode: str, use_normals: bool) -> Stages:
+    if mode not in _MODE_INDEX:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    ao = mode in ("lit", "ao", "split")
+    lit = mode in ("lit", "lit_no_ao", "split")
+    return Stages(ao=ao, normals=lit or mode == "normals" or (ao and use_normals), albedo=lit)
+
+
+class Renderer:
+    """Renders a :class:`~lsao_gl.scene.Scene` with AO into a framebuffer.
+
+    ``timings`` holds per-stage milliseconds of the last frame (``gbuffer``, ``ao``,
+    ``composite``) when ``profile`` is set; ``timer`` says how they were measured.
+    """
+
+    def __init__(self, ctx: moderngl.Context, scene, size, *, settings: Settings | None = None,
+                 use_normals: bool = True, **overrides) -> None:
+        self.ctx = ctx
+        self.settings = make_settings(settings, **overrides)
+        self.use_normals = use_normals
+        self.shaders = ShaderLibrary(ctx)
+        self.size = tuple(size)
+        self.buffers = SceneBuffers(ctx, scene)
+        self.profile = False
+        self.timings: dict = {}
+        self.last_stages: Stages | None = None
+        self._vao = ctx.vertex_array(self.shaders.program("fullscreen.vert", "composite.frag", MODE=0), [])
+        self._composite_vaos: dict = {}
+        self._build()
+
+    def _build(self) -> None:
+        self.gbuffer = GBuffer(self.ctx, self.size, self.settings.guard_band, shaders=self.shaders)
+        self.ao = LSAOPass(self.ctx, self.size, settings=self.settings, shaders=self.shaders)
+
+    def _free(self) -> None:
+        self.gbuffer.release()
+        self.ao.release()
+
+    @property
+    def timer(self) -> str:
+        return self.ao.timer
+
+    def resize(self, size) -> None:
+        size = tuple(int(v) for v in size)
+        if size != self.size:
+            self.size = size
+            self._free()
+            self._build()
+
+    def update(self, use_normals: bool | None = None, **overrides) -> None:
+        if use_normals is not None:
+            self.use_normals = use_normals
+        if not overrides:
+            return
+        new = self.settings.replace(**overrides)
+        if new.guard_band != self.settings.guard_band:
+            self.settings = new
+            self._free()
+            self._build()
+        else:
+            self.settings = new
+            self.ao.update(**overrides)
+
+    def set_scene(self, scene) -> None:
+        old = self.buffers
+        self.buffers = SceneBuffers(self.ctx, scene)
+        self._composite_vaos.clear()
+        old.release()
+
+    def _timed(self, name, fn):
+        if not self.profile:
+            return fn()
+        if self.timer == "gpu":
+            query = self.ctx.query(time=True)
+            with query:
+                result = fn()
+            self.timings[name] = query.elapsed / 1e6
+            return result
+        self.ctx.finish()
+        start = time.perf_counter()
+        result = fn()
+        self.ctx.finish()
+        self.timings[name] = (time.perf_counter() - start) * 1e3
+        return result
+
+    def render(self, camera, mode: str = "lit", target: moderngl.Framebuffer | None = None,
+               viewport: tuple | None = None) -> None:
+        """Draw one frame of ``camera`` (a :class:`~lsao_gl.scene.Camera`) into ``target``
+        (default: the pass's own colour target, see :meth:`read`)."""
+        stages = stages_for(mode, self.use_normals)
+        self.last_stages = stages
+        self.timings = {}
+        w, h = self.size
+        view = camera.view()
+        projection = camera.projection(w / h)
+        self._timed("gbuffer", lambda: self.gbuffer.render(self.buffers, view, projection,
+                                                           normals=stages.normals, albedo=stages.albedo))
+        if stages.ao:
+            normals = self.gbuffer.normals if self.use_normals else None
+            self.ao.profile = self.profile
+            self._timed("ao", lambda: self.ao.run(self.gbuffer.view_depth, self.gbuffer.projection(projection),
+                                                  normals, linear_depth=True))
+        if target is None:
+            target = self._own_target()
+        self._timed("composite", lambda: self._composite(mode, view, projection, target, viewport))
+        if self.profile:
+            self.timings["total"] = sum(v for k, v in self.timings.items())
+
+    def _own_target(self) -> moderngl.Framebuffer:
+        if getattr(self, "_target_size", None) != self.size:
+            for obj in getattr(self, "_target_objects", ()):
+                obj.release()
+            self._colour = self.ctx.texture(self.size, 4, dtype="f1")
+            self._target = self.ctx.framebuffer([self._colour])
+            self._target_objects = (self._target, self._colour)
+            self._target_size = self.size
+        return self._target
+
+    def _composite(self, mode, view, projection, target, viewport) -> None:
+        program = self.shaders.program("fullscreen.vert", "composite.frag", MODE=_MODE_INDEX[mode])
+        vao = self._composite_vaos.get(mode)
+        if vao is None:
+            vao = self._composite_vaos[mode] = self.ctx.vertex_array(program, [])
+        proj = Projection(projection)
+        light = view[:3, :3] @ (LIGHT_DIRECTION / np.linalg.norm(LIGHT_DIRECTION))
+        x, y = (viewport or (0, 0, *self.size))[:2]
+        values = {"u_guard": self.settings.guard_band, "u_origin": (x, y), "u_light_dir": tuple(light),
+                  "u_proj_z": (proj.matrix[2, 2], proj.matrix[2, 3]), "u_proj_w": (proj.matrix[3, 2], proj.matrix[3, 3]),
+                  "u_split": self.size[0] / 2.0, "u_far_depth": 1.0,
+                  "u_clip": _clip_range(proj)}
+        for name, value in values.items():
+            if name in program:
+                program[name].value = value
+        target.use()
+        target.viewport = viewport or (0, 0, *self.size)
+        self.ao._sampler.use(0)
+        self.gbuffer.depth.use(0)
+        self.gbuffer.normals.use(1)
+        self.gbuffer.albedo.use(2)
+        self.ao.visibility.use(3)
+        vao.render(moderngl.TRIANGLES, vertices=3)
+        self.ao._sampler.clear(0)
+
+    def read(self) -> np.ndarray:
+        """The last frame drawn into the renderer's own target: uint8 (H, W, 3), row 0 = bottom."""
+        data = self._colour.read()
+        return np.frombuffer(data, np.uint8).reshape(self.size[1], self.size[0], 4)[..., :3].copy()
+
+    def release(self) -> None:
+        self._free()
+        for obj in getattr(self, "_target_objects", ()):
+            obj.release()
+        for vao in self._composite_vaos.values():
+            vao.release()
+        self._vao.release()
+        self.buffers.release()
+        self.shaders.release()
+
+
+def _clip_range(proj: Projection) -> tuple:
+    """(near, far) view distances of the depth range, for the depth display."""
+    near = -float(proj.view_z(np.array([0.0 if not proj.reversed_z else 1.0]))[0])
+    far_d = np.array([0.999999 if not proj.reversed_z else 1e-6])
+    far = -float(proj.view_z(far_d)[0])
+    return near, far if np.isfinite(far) else near * 1e4
