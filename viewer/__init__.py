@@ -1,0 +1,1 @@
+"""The interactive viewer (installed as lsao_gl.viewer; run ``lsao-view``)."""

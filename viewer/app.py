@@ -1,0 +1,286 @@
+"""``lsao-view``: an interactive glfw viewer for OBJ/glTF scenes with LSAO.
+
+Mouse: left drag orbits, right or middle drag pans, wheel zooms. Drop a file on the window
+to open it. Keys are listed by H (and in ``HELP``). Frames are drawn on demand: while nothing
+changes the viewer sleeps in ``glfw.wait_events`` and runs no pass at all.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import moderngl
+import numpy as np
+
+from lsao_gl.image_io import save_image
+from lsao_gl.renderer import MODES, Renderer
+from lsao_gl.scene import Camera, SceneError, courtyard, load_scene
+
+from .overlay import TextOverlay
+
+DIRECTIONS = (4, 8, 12, 16, 24, 32, 48, 64)
+HELP = [
+    "1-6 display mode (lit, lit without AO, AO, depth, normals, split)   A  AO on/off",
+    "[ ]  directions   - =  radius   F  falloff   N  normals   G  guard band   P  perspective/ortho",
+    "Tab  orbit/fly (fly: W A S D Q E)   R  reset camera   C  screenshot (PNG + EXR)   H  help   Esc  quit",
+]
+
+
+class Viewer:
+    """The window, its camera and renderer. ``frames_drawn`` counts frames actually drawn."""
+
+    def __init__(self, scene_path=None, size=(1280, 720), visible: bool = True, screenshot_dir: Path = Path(".")) -> None:
+        import glfw
+
+        self.glfw = glfw
+        if not glfw.init():
+            raise RuntimeError("glfw could not initialise (no display? try xvfb-run)")
+        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 4)
+        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+        glfw.window_hint(glfw.VISIBLE, visible)
+        self.window = glfw.create_window(size[0], size[1], "lsao-view", None, None)
+        if not self.window:
+            glfw.terminate()
+            raise RuntimeError("could not open an OpenGL 4.3 core window")
+        glfw.make_context_current(self.window)
+        glfw.swap_interval(1)
+        self.ctx = moderngl.create_context(require=430)
+        self.screenshot_dir = Path(screenshot_dir)
+        self.message, self.message_colour = "", (255, 255, 255)
+        self.mode, self.show_help, self.fly = "lit", True, False
+        self.frames_drawn, self.screenshots = 0, []
+        self._drag, self._last_cursor = None, (0.0, 0.0)
+        scene, name = courtyard(), "courtyard (built in)"
+        if scene_path is not None:
+            try:
+                scene, name = load_scene(scene_path), str(scene_path)
+            except SceneError as exc:
+                self._say(str(exc), error=True)
+        self.scene_name = name
+        self.camera = Camera.framing(scene.bounds)
+        self.camera.zoom(0.65)
+        size = self.framebuffer_size()
+        self.renderer = Renderer(self.ctx, scene, size, radius=self._default_radius(scene),
+                                 guard_band=max(8, size[1] // 10))
+        self.renderer.profile = True
+        self.overlay = TextOverlay(self.ctx)
+        self.dirty = True
+        for setter, fn in ((glfw.set_key_callback, self._on_key), (glfw.set_mouse_button_callback, self._on_button),
+                           (glfw.set_cursor_pos_callback, self._on_cursor), (glfw.set_scroll_callback, self._on_scroll),
+                           (glfw.set_framebuffer_size_callback, self._on_resize), (glfw.set_drop_callback, self._on_drop),
+                           (glfw.set_window_refresh_callback, lambda w: self.invalidate())):
+            setter(self.window, fn)
+
+    # ---- state -------------------------------------------------------------------------------
+
+    @staticmethod
+    def _default_radius(scene) -> float:
+        lo, hi = scene.bounds
+        return float(np.linalg.norm(hi - lo)) * 0.04
+
+    def framebuffer_size(self) -> tuple:
+        w, h = self.glfw.get_framebuffer_size(self.window)
+        return max(w, 1), max(h, 1)
+
+    def invalidate(self) -> None:
+        self.dirty = True
+
+    def _say(self, text: str, error: bool = False) -> None:
+        self.message, self.message_colour = text, ((255, 110, 90) if error else (160, 230, 160))
+        self.dirty = True
+
+    def open(self, path) -> bool:
+        """Load another scene; a bad file leaves the current one and shows why."""
+        try:
+            scene = load_scene(path)
+        except SceneError as exc:
+            self._say(str(exc), error=True)
+            return False
+        self.renderer.set_scene(scene)
+        self.renderer.update(radius=self._default_radius(scene))
+        self.scene_name = str(path)
+        self.camera = Camera.framing(scene.bounds, orthographic=self.camera.orthographic)
+        self.camera.zoom(0.65)
+        self._say(f"opened {path} ({scene.triangle_count} triangles)")
+        return True
+
+    def set(self, **settings) -> None:
+        """Change pass settings (validated; a bad value becomes a message, not a crash)."""
+        try:
+            self.renderer.update(**settings)
+        except (ValueError, TypeError) as exc:
+            self._say(str(exc), error=True)
+        self.dirty = True
+
+    def screenshot(self) -> list:
+        """Write the current view as PNG and EXR (float AO and colour)."""
+        stem = self.screenshot_dir / f"lsao_{time.strftime('%Y%m%d_%H%M%S')}_{len(self.screenshots)}"
+        w, h = self.framebuffer_size()
+        data = np.frombuffer(self.ctx.screen.read(viewport=(0, 0, w, h), components=3), np.uint8)
+        image = data.reshape(h, w, 3) / 255.0
+        channels = {"image": image, "R": image[..., 0], "G": image[..., 1], "B": image[..., 2]}
+        if self.renderer.last_stages and self.renderer.last_stages.ao:
+            channels["AO"] = self.renderer.ao.read()
+        paths = [stem.with_suffix(".png"), stem.with_suffix(".exr")]
+        for path in paths:
+            save_image(path, channels)
+        self.screenshots += paths
+        self._say(f"saved {paths[0].name} and {paths[1].name}")
+        return paths
+
+    # ---- drawing -----------------------------------------------------------------------------
+
+    def _status(self) -> list:
+        s, r = self.renderer.settings, self.renderer
+        lines = [f"{self.scene_name}   mode {self.mode}   {'ortho' if self.camera.orthographic else 'perspective'}"
+                 f"   {'fly' if self.fly else 'orbit'}",
+                 f"K {s.directions}   radius {s.radius:.3g}   {s.falloff}   normals {'on' if r.use_normals else 'off'}"
+                 f"   guard band {s.guard_band}",
+                 "ms (" + ("GPU timer queries" if r.timer == "gpu" else "CPU clock, software GL") + "): "
+                 + "  ".join(f"{k} {v:.1f}" for k, v in r.timings.items())]
+        colours = [(255, 255, 255)] * 3
+        if self.show_help:
+            lines += HELP
+            colours += [(200, 200, 200)] * len(HELP)
+        if self.message:
+            lines.append(self.message)
+            colours.append(self.message_colour)
+        return lines, colours
+
+    def frame(self) -> bool:
+        """Draw if anything changed; returns whether a frame was drawn."""
+        if not self.dirty:
+            return False
+        self.dirty = False
+        size = self.framebuffer_size()
+        self.renderer.resize(size)
+        screen = self.ctx.screen
+        self.renderer.render(self.camera, self.mode, target=screen, viewport=(0, 0, *size))
+        self.overlay.set_lines(*self._status())
+        screen.use()
+        self.overlay.draw(size)
+        self.glfw.swap_buffers(self.window)
+        self.frames_drawn += 1
+        return True
+
+    def poll(self, timeout: float = 0.0) -> None:
+        """Handle events (waiting up to ``timeout`` s for one), then draw if needed."""
+        if timeout > 0:
+            self.glfw.wait_events_timeout(timeout)
+        else:
+            self.glfw.poll_events()
+        self.frame()
+
+    def run(self) -> None:
+        self.frame()
+        while not self.glfw.window_should_close(self.window):
+            self.glfw.wait_events()       # sleeps until input: no work while idle
+            self.frame()
+
+    def close(self) -> None:
+        self.overlay.release()
+        self.renderer.release()
+        self.glfw.destroy_window(self.window)
+        self.glfw.terminate()
+
+    # ---- input -------------------------------------------------------------------------------
+
+    def _on_key(self, window, key, scancode, action, mods) -> None:
+        glfw = self.glfw
+        if action not in (glfw.PRESS, glfw.REPEAT):
+            return
+        s = self.renderer.settings
+        if key == glfw.KEY_ESCAPE:
+            glfw.set_window_should_close(window, True)
+        elif glfw.KEY_1 <= key <= glfw.KEY_6:
+            self.mode = MODES[key - glfw.KEY_1]
+        elif key == glfw.KEY_A and not self.fly:
+            self.mode = "lit_no_ao" if self.mode == "lit" else "lit"
+        elif key == glfw.KEY_LEFT_BRACKET or key == glfw.KEY_RIGHT_BRACKET:
+            i = DIRECTIONS.index(s.directions) if s.directions in DIRECTIONS else 3
+            i = max(0, min(len(DIRECTIONS) - 1, i + (1 if key == glfw.KEY_RIGHT_BRACKET else -1)))
+            self.set(directions=DIRECTIONS[i])
+        elif key in (glfw.KEY_MINUS, glfw.KEY_EQUAL):
+            self.set(radius=s.radius * (1.25 if key == glfw.KEY_EQUAL else 0.8))
+        elif key == glfw.KEY_F:
+            self.set(falloff="quadratic" if s.falloff == "inverse_square" else "inverse_square")
+        elif key == glfw.KEY_N:
+            self.renderer.update(use_normals=not self.renderer.use_normals)
+        elif key == glfw.KEY_G:
+            self.set(guard_band=0 if s.guard_band else max(8, self.framebuffer_size()[1] // 10))
+        elif key == glfw.KEY_P:
+            self.camera.orthographic = not self.camera.orthographic
+        elif key == glfw.KEY_TAB:
+            self.fly = not self.fly
+        elif key == glfw.KEY_R:
+            self.camera = Camera.framing(self.camera.bounds, orthographic=self.camera.orthographic)
+            self.camera.zoom(0.65)
+        elif key == glfw.KEY_C:
+            self.screenshot()
+        elif key == glfw.KEY_H:
+            self.show_help = not self.show_help
+        elif self.fly and key in (glfw.KEY_W, glfw.KEY_S, glfw.KEY_A, glfw.KEY_D, glfw.KEY_Q, glfw.KEY_E):
+            step = 0.05
+            moves = {glfw.KEY_W: (step, 0, 0), glfw.KEY_S: (-step, 0, 0), glfw.KEY_D: (0, step, 0),
+                     glfw.KEY_A: (0, -step, 0), glfw.KEY_E: (0, 0, step), glfw.KEY_Q: (0, 0, -step)}
+            self.camera.fly(*moves[key])
+        else:
+            return
+        self.dirty = True
+
+    def _on_button(self, window, button, action, mods) -> None:
+        glfw = self.glfw
+        if action == glfw.PRESS:
+            self._drag = "orbit" if button == glfw.MOUSE_BUTTON_LEFT else "pan"
+            self._last_cursor = glfw.get_cursor_pos(window)
+        elif action == glfw.RELEASE:
+            self._drag = None
+
+    def _on_cursor(self, window, x, y) -> None:
+        if self._drag is None:
+            return
+        lx, ly = self._last_cursor
+        self._last_cursor = (x, y)
+        h = self.glfw.get_window_size(window)[1] or 1
+        if self._drag == "orbit":
+            self.camera.orbit(-(x - lx) * 0.3, (y - ly) * 0.3)
+        else:
+            self.camera.pan((x - lx) / h, -(y - ly) / h)
+        self.dirty = True
+
+    def _on_scroll(self, window, dx, dy) -> None:
+        self.camera.zoom(0.9 ** dy)
+        self.dirty = True
+
+    def _on_resize(self, window, width, height) -> None:
+        self.dirty = True
+
+    def _on_drop(self, window, paths) -> None:
+        if paths:
+            self.open(paths[0])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="lsao-view", description=__doc__.split("\n\n")[0])
+    parser.add_argument("scene", nargs="?", help="OBJ/glTF/GLB/PLY/STL file (default: the built-in courtyard)")
+    parser.add_argument("--size", default="1280x720", help="window size WxH (default 1280x720)")
+    args = parser.parse_args(argv)
+    try:
+        size = tuple(int(v) for v in args.size.lower().split("x"))
+        viewer = Viewer(args.scene, size)
+    except (ValueError, RuntimeError) as exc:
+        print(f"lsao-view: error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        viewer.run()
+    finally:
+        viewer.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
