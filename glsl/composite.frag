@@ -31,8 +31,8 @@ layout(binding = 3) uniform sampler2D u_visibility;
 out vec4 out_colour;
 
 const vec3 SKY = vec3(0.62, 0.74, 0.88);
-const vec3 AMBIENT = vec3(0.62, 0.66, 0.74);
-const vec3 SUN = vec3(0.62, 0.58, 0.5);
+const vec3 AMBIENT = vec3(0.6, 0.63, 0.7);
+const vec3 SUN = vec3(0.42, 0.39, 0.34);
 
 vec3 to_srgb(vec3 c) { return pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)); }
 

@@ -31,7 +31,8 @@ def _out_path(text: str) -> Path:
 def _add_pass_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("pass settings (see lsao_gl.Settings)")
     g.add_argument("--directions", type=int, default=16, help="sweep directions K, even, 2..64 (default 16)")
-    g.add_argument("--radius", type=float, default=1.0, help="falloff radius in scene units (default 1)")
+    g.add_argument("--radius", type=float, default=None,
+                   help="falloff radius in scene units (default: 6%% of the scene's bounding-box diagonal)")
     g.add_argument("--falloff", choices=("inverse_square", "quadratic"), default="inverse_square")
     g.add_argument("--line-spacing", type=float, default=1.0, help="pixels between lines (default 1)")
     g.add_argument("--sample-spacing", type=int, default=1, help="pixels between samples (default 1)")
@@ -42,7 +43,7 @@ def _add_pass_options(p: argparse.ArgumentParser) -> None:
 
 
 def _settings(args) -> dict:
-    return dict(directions=args.directions, radius=args.radius, falloff=args.falloff,
+    return dict(directions=args.directions, falloff=args.falloff,
                 line_spacing=args.line_spacing, sample_spacing=args.sample_spacing,
                 stack_capacity=args.stack_capacity)
 
@@ -84,7 +85,9 @@ def _render(args, steps, guard) -> int:
     steps.update()
     ctx = create_context()
     steps.set_postfix_str(f"uploading {scene.triangle_count} triangles")
-    renderer = Renderer(ctx, scene, args.size, use_normals=not args.no_normals, guard_band=guard, **_settings(args))
+    radius = scene.default_radius if args.radius is None else args.radius
+    renderer = Renderer(ctx, scene, args.size, use_normals=not args.no_normals, guard_band=guard, radius=radius,
+                        **_settings(args))
     steps.update()
     try:
         camera = _camera(args, scene)

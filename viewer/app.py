@@ -64,7 +64,7 @@ class Viewer:
         self.camera = Camera.framing(scene.bounds)
         self.camera.zoom(0.65)
         size = self.framebuffer_size()
-        self.renderer = Renderer(self.ctx, scene, size, radius=self._default_radius(scene),
+        self.renderer = Renderer(self.ctx, scene, size, radius=scene.default_radius,
                                  guard_band=max(8, size[1] // 10))
         self.renderer.profile = True
         self.overlay = TextOverlay(self.ctx)
@@ -76,11 +76,6 @@ class Viewer:
             setter(self.window, fn)
 
     # ---- state -------------------------------------------------------------------------------
-
-    @staticmethod
-    def _default_radius(scene) -> float:
-        lo, hi = scene.bounds
-        return float(np.linalg.norm(hi - lo)) * 0.04
 
     def framebuffer_size(self) -> tuple:
         w, h = self.glfw.get_framebuffer_size(self.window)
@@ -101,7 +96,7 @@ class Viewer:
             self._say(str(exc), error=True)
             return False
         self.renderer.set_scene(scene)
-        self.renderer.update(radius=self._default_radius(scene))
+        self.renderer.update(radius=scene.default_radius)
         self.scene_name = str(path)
         self.camera = Camera.framing(scene.bounds, orthographic=self.camera.orthographic)
         self.camera.zoom(0.65)

@@ -39,6 +39,12 @@ class Scene:
     def bounds(self) -> np.ndarray:
         return np.stack([self.positions.min(axis=0), self.positions.max(axis=0)])
 
+    @property
+    def default_radius(self) -> float:
+        """An AO radius that suits the scene's scale: 6 % of its bounding-box diagonal."""
+        lo, hi = self.bounds
+        return max(float(np.linalg.norm(hi - lo)) * 0.06, 1e-6)
+
     def interleaved(self) -> bytes:
         """Vertex data for a buffer with layout ``3f 3f 3f`` (position, normal, colour)."""
         return np.ascontiguousarray(np.hstack([self.positions, self.normals, self.colours]), np.float32).tobytes()

@@ -1,0 +1,65 @@
+"""The same drop-in with moderngl-window: a WindowConfig app gains AO with the `# + AO` lines.
+
+    python examples/moderngl_window_app.py                      # a window
+    python examples/moderngl_window_app.py --window headless --backend egl --frames 3   # no display
+"""
+import moderngl
+import moderngl_window as mglw
+import numpy as np
+import pyrr
+
+import lsao_gl  # + AO
+from minimal_app import FRAGMENT, VERTEX, scene_mesh
+
+
+class App(mglw.WindowConfig):
+    gl_version = (4, 3)
+    window_size = (640, 400)
+    title = "moderngl-window + lsao_gl"
+
+    @classmethod
+    def add_arguments(cls, parser):
+        parser.add_argument("--frames", type=int, default=0, help="exit after this many frames (0: run)")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        mesh = scene_mesh()
+        data = np.hstack([mesh.vertices, mesh.vertex_normals]).astype("f4")
+        self.prog = self.ctx.program(vertex_shader=VERTEX, fragment_shader=FRAGMENT)
+        self.vao = self.ctx.vertex_array(self.prog, [(self.ctx.buffer(data.tobytes()), "3f 3f", "in_position", "in_normal")])
+        self.depth = self.ctx.depth_texture(self.wnd.buffer_size)
+        self.prepass = self.ctx.framebuffer(depth_attachment=self.depth)
+        self.ao = lsao_gl.LSAOPass(self.ctx, self.wnd.buffer_size, radius=1.0)   # + AO
+        self.frames = 0
+
+    def on_render(self, time, frame_time):
+        w, h = self.wnd.buffer_size
+        proj = pyrr.matrix44.create_perspective_projection(50.0, w / h, 0.5, 30.0, dtype="f4")
+        eye = (5.0 * np.sin(time * 0.3), 3.5, 5.0 * np.cos(time * 0.3))
+        view = pyrr.matrix44.create_look_at(eye, (0.0, 0.3, 0.0), (0.0, 1.0, 0.0), dtype="f4")
+        self.prog["mvp"].write(view @ proj)
+        self.prog["model_view"].write(view)
+        self.prog["light"].value = tuple(pyrr.vector.normalise(view[:3, :3].T @ np.array([0.4, 1.0, 0.3])))
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.prepass.use()
+        self.prepass.clear(depth=1.0)
+        self.prog["use_ao"].value = 0
+        self.vao.render()
+        self.ao.run(self.depth, proj).use(1)     # + AO
+        self.prog["ao"].value = 1                # + AO
+        self.prog["use_ao"].value = 1
+        self.wnd.use()
+        self.ctx.clear(0.6, 0.7, 0.8)
+        self.vao.render()
+        self.frames += 1
+        if self.frames == self.argv.frames:
+            pixels = np.frombuffer(self.wnd.fbo.read(components=3), np.uint8).reshape(h, w, 3)
+            np.save("moderngl_window_app_last_frame.npy", pixels)
+            self.wnd.close()
+
+    def on_close(self):
+        self.ao.release()                        # + AO
+
+
+if __name__ == "__main__":
+    mglw.run_window_config(App)
