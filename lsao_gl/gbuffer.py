@@ -9,6 +9,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
+from .glstate import kept_framebuffer
 from .projection import with_guard_band
 from .scene.mesh import Scene
 from .shaders import ShaderLibrary
@@ -80,12 +81,13 @@ class GBuffer:
         program["u_view"].write(np.asarray(view, np.float32).T.tobytes())
         program["u_projection"].write(np.asarray(self.projection(projection), np.float32).T.tobytes())
         ctx = self.ctx
-        fbo.use()
-        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        ctx.enable(moderngl.DEPTH_TEST)
-        ctx.disable(moderngl.CULL_FACE)
-        buffers.vao(ctx, program).render(moderngl.TRIANGLES)
-        ctx.disable(moderngl.DEPTH_TEST)
+        with kept_framebuffer(ctx):
+            fbo.use()
+            fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+            ctx.enable(moderngl.DEPTH_TEST)
+            ctx.disable(moderngl.CULL_FACE)
+            buffers.vao(ctx, program).render(moderngl.TRIANGLES)
+            ctx.disable(moderngl.DEPTH_TEST)
         self.drawn = ("depth", "view_depth") + (("normals",) if normals else ()) + (("albedo",) if albedo else ())
 
     def release(self) -> None:

@@ -127,6 +127,11 @@ class LSAOPass:
         self._dispatch(depth, projection, normals, linear)
         return self.visibility
 
+    @property
+    def sampler(self) -> moderngl.Sampler:
+        """The pass's own nearest, no-compare sampler (also fit for reading a depth texture)."""
+        return self._sampler
+
     def _check_depth(self, depth, linear_depth) -> bool:
         if not isinstance(depth, moderngl.Texture):
             raise TypeError(f"depth must be a moderngl.Texture, got {type(depth).__name__}")

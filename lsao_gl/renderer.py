@@ -14,6 +14,7 @@ import moderngl
 import numpy as np
 
 from .gbuffer import GBuffer, SceneBuffers
+from .glstate import kept_framebuffer
 from .lsao_pass import LSAOPass
 from .projection import Projection
 from .settings import Settings, make_settings
@@ -165,15 +166,16 @@ class Renderer:
         for name, value in values.items():
             if name in program:
                 program[name].value = value
-        target.use()
-        target.viewport = viewport or (0, 0, *self.size)
-        self.ao._sampler.use(0)
-        self.gbuffer.depth.use(0)
-        self.gbuffer.normals.use(1)
-        self.gbuffer.albedo.use(2)
-        self.ao.visibility.use(3)
-        vao.render(moderngl.TRIANGLES, vertices=3)
-        self.ao._sampler.clear(0)
+        with kept_framebuffer(self.ctx):
+            target.use()
+            target.viewport = viewport or (0, 0, *self.size)
+            self.ao.sampler.use(0)
+            self.gbuffer.depth.use(0)
+            self.gbuffer.normals.use(1)
+            self.gbuffer.albedo.use(2)
+            self.ao.visibility.use(3)
+            vao.render(moderngl.TRIANGLES, vertices=3)
+            self.ao.sampler.clear(0)
 
     def read(self) -> np.ndarray:
         """The last frame drawn into the renderer's own target: uint8 (H, W, 3), row 0 = bottom."""

@@ -32,3 +32,12 @@ def any_ctx(request):
 def demo_frame():
     size = (72, 56)
     return analytic.demo_scene().render(analytic.default_camera(size), size)
+
+
+@pytest.fixture(autouse=True)
+def no_gl_errors(request):
+    """Every test that touches the shared context leaves no GL error behind."""
+    yield
+    if "ctx" in request.fixturenames:
+        error = request.getfixturevalue("ctx").error
+        assert error == "GL_NO_ERROR", f"GL error left by {request.node.nodeid}: {error}"
