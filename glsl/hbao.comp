@@ -34,11 +34,9 @@ void main() {
         for (int s = 0; s < u_steps; ++s) {
             vec2 t = centre + dir * (float(s) + jitter + 0.5) * step_len;
             if (!inside_input(t)) break;
-            ivec2 q_texel = ivec2(t);
-            if (q_texel == texel) continue;
-            float qz = fetch_z(q_texel);
-            if (is_sky(qz)) continue;
-            vec3 v = view_position_at(q_texel, qz) - p;
+            vec3 q;
+            if (!surface_point(t, q)) continue;
+            vec3 v = q - p;
             float d = length(v);
             if (d > u_max_distance || !(d > 0.0)) continue;
             float h = dot(v, e) / d;

@@ -8,6 +8,11 @@ layout(local_size_x = 64) in;
 #include "screen_space.glsl"
 
 layout(r32f, binding = 0) uniform writeonly image2D u_visibility;
+// llvmpipe ends any loop after 65535 iterations, so the host splits the azimuths into batches
+// (one dispatch each) and the falloff sums accumulate here between them.
+layout(std430, binding = 3) buffer Sums { float sums[]; };
+uniform int u_azimuth_begin;
+uniform int u_azimuth_end;
 uniform int u_azimuths;        // strata in azimuth
 uniform int u_elevations;      // strata in cos^2 of the polar angle (cosine weighting)
 uniform int u_steps;           // march steps per ray
@@ -24,14 +29,15 @@ void main() {
     ivec2 texel = pixel + u_guard;
     float z = fetch_z(texel);
     if (is_sky(z)) { imageStore(u_visibility, pixel, vec4(1.0)); return; }
+    int index = pixel.y * u_output_size.x + pixel.x;
     vec3 p = view_position_at(texel, z);
     vec3 n = receiver_normal(texel);
     vec3 a = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
     vec3 tx = normalize(cross(n, a));
     vec3 ty = cross(n, tx);
     float offset = 1e-4 * (1.0 + length(p));
-    float total = 0.0;
-    for (int i = 0; i < u_azimuths; ++i) {
+    float total = u_azimuth_begin == 0 ? 0.0 : sums[index];
+    for (int i = u_azimuth_begin; i < u_azimuth_end; ++i) {
         for (int j = 0; j < u_elevations; ++j) {
             // stratified cosine-weighted direction (Malley), jittered within its stratum per pixel
             float u1 = (float(j) + hash01(texel, 2 * (i * u_elevations + j))) / float(u_elevations);
@@ -48,6 +54,9 @@ void main() {
             total += f;
         }
     }
-    float v = 1.0 - total / float(u_azimuths * u_elevations);
-    imageStore(u_visibility, pixel, vec4(clamp(v, 0.0, 1.0)));
+    sums[index] = total;
+    if (u_azimuth_end == u_azimuths) {
+        float v = 1.0 - total / float(u_azimuths * u_elevations);
+        imageStore(u_visibility, pixel, vec4(clamp(v, 0.0, 1.0)));
+    }
 }

@@ -84,3 +84,29 @@ ivec2 output_pixel_of_tile() {
     int tile = scrambled_group();
     return ivec2(tile % tiles_x, tile / tiles_x) * 8 + ivec2(gl_LocalInvocationID.x % 8u, gl_LocalInvocationID.x / 8u);
 }
+
+// The view-space point of the depth buffer at texel-space position t (texel centres at +0.5),
+// exactly on the sampling ray: 1/z (z for orthographic) interpolated bilinearly when the four
+// surrounding texels are one surface, so planes stay planes; otherwise the nearest texel's own
+// point. False for sky or outside the input.
+bool surface_point(vec2 t, out vec3 q) {
+    q = vec3(0.0);
+    if (!inside_input(t)) return false;
+    ivec2 nearest = ivec2(t);
+    float zn = fetch_z(nearest);
+    if (is_sky(zn)) return false;
+    vec2 b = t - 0.5;
+    ivec2 base = ivec2(floor(b));
+    vec2 f = b - vec2(base);
+    ivec2 lo = clamp(base, ivec2(0), u_input_size - 1), hi = clamp(base + 1, ivec2(0), u_input_size - 1);
+    float z00 = fetch_z(ivec2(lo.x, lo.y)), z10 = fetch_z(ivec2(hi.x, lo.y));
+    float z01 = fetch_z(ivec2(lo.x, hi.y)), z11 = fetch_z(ivec2(hi.x, hi.y));
+    float zmin = min(min(z00, z10), min(z01, z11)), zmax = max(max(z00, z10), max(z01, z11));
+    bool one_surface = !is_sky(zmin) && !is_sky(zmax) && abs(1.0 - zmin / zmax) < u_depth_tolerance;
+    if (!one_surface) { q = view_position_at(nearest, zn); return true; }
+    float z;
+    if (u_proj_w.x == 0.0) z = mix(mix(z00, z10, f.x), mix(z01, z11, f.x), f.y);
+    else z = 1.0 / mix(mix(1.0 / z00, 1.0 / z10, f.x), mix(1.0 / z01, 1.0 / z11, f.x), f.y);
+    q = view_position(t, z);
+    return true;
+}

@@ -144,7 +144,10 @@ def main(argv=None) -> int:
     c.add_argument("--ortho", action="store_true", help="orthographic projection")
     _add_pass_options(r)
 
-    b = sub.add_parser("bench", help="time the pass per stage; writes a markdown report")
+    b = sub.add_parser("bench", help="benchmarks: per-stage timings, or (bench accuracy) error against time")
+    b.add_argument("what", nargs="?", choices=("timing", "accuracy"), default="timing",
+                   help="timing (default): stages, resolutions, radius, sky; accuracy: LSAO vs HBAO vs GTAO "
+                        "against references, with plots")
     b.add_argument("--out", type=Path, default=None, help="write the report (markdown) here")
     b.add_argument("--repeats", type=int, default=5, help="runs per measurement (default 5)")
     b.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
@@ -153,6 +156,9 @@ def main(argv=None) -> int:
     try:
         if args.command == "render":
             return render(args)
+        if args.what == "accuracy":
+            from .accuracy import run_accuracy
+            return run_accuracy(out=args.out or Path("docs/accuracy.md"), repeats=args.repeats, quick=args.quick)
         from .bench import run_benchmarks
         return run_benchmarks(out=args.out, repeats=args.repeats, quick=args.quick)
     except (ValueError, TypeError, OSError, RuntimeError) as exc:   # SceneError is a ValueError

@@ -1,0 +1,378 @@
+"""``lsao bench accuracy``: what accuracy costs in time. LSAO, HBAO and GTAO on identical
+G-buffers, timed (median of repeats) and scored against two references: the screen-space ray
+march (the algorithm's own error) and rays against the real triangles (adds what a depth buffer
+cannot see). Writes tables, error-vs-time plots and side-by-side images."""
+from __future__ import annotations
+
+import math
+import os
+import statistics
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from .baselines import GTAOPass, HBAOPass, RayMarchReference
+from .bench import _machine, _table
+from .context import create_context
+from .gbuffer import GBuffer, SceneBuffers
+from .lsao_pass import LSAOPass
+from .references import raytraced_reference
+from .scene import Camera, courtyard, load_scene
+from .scene.mesh import Scene
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "scenes"
+LSAO_GRID = [dict(directions=k) for k in (4, 8, 12, 16, 24, 32, 64)] + [
+    dict(directions=16, line_spacing=2.0), dict(directions=16, sample_spacing=2),
+    dict(directions=32, line_spacing=2.0, sample_spacing=2), dict(directions=16, stack_capacity=4)]
+HBAO_GRID = [dict(directions=d, steps=s) for d in (4, 8, 16) for s in (4, 8, 16, 32)]
+GTAO_GRID = [dict(slices=n, steps=s) for n in (1, 2, 4, 8) for s in (4, 8, 16)]
+METHODS = {"LSAO": (LSAOPass, LSAO_GRID), "HBAO": (HBAOPass, HBAO_GRID), "GTAO": (GTAOPass, GTAO_GRID)}
+HEADLINE = dict(directions=16)
+IMAGE_SETTINGS = {"LSAO": dict(directions=16), "HBAO": dict(directions=8, steps=8), "GTAO": dict(slices=4, steps=8)}
+REFERENCE_RAYS = dict(azimuths=32, elevations=16, steps=96)
+
+
+def _crease_stairs() -> Scene:
+    import trimesh.creation as tc
+    parts = [(m.vertices, m.faces, None, None) for m in (
+        tc.box(extents=(12, 0.2, 12), transform=_t(0, -0.1, 0)), tc.box(extents=(12, 6, 0.3), transform=_t(0, 3, -6)),
+        tc.box(extents=(0.3, 6, 12), transform=_t(-6, 3, 0)))]
+    for i in range(6):
+        parts.append((*_mesh(tc.box(extents=(4, 0.3 * (i + 1), 0.6), transform=_t(2.5, 0.15 * (i + 1), -2 - 0.6 * i))),
+                      None, None))
+    return Scene.from_meshes(parts, name="crease_stairs")
+
+
+def _bunny_on_plane() -> Scene | None:
+    path = SHARED / "bunny.obj"
+    if not path.exists():
+        return None
+    bunny = load_scene(path)
+    lo, hi = bunny.bounds
+    size = float(np.max(hi - lo))
+    import trimesh.creation as tc
+    ground = tc.box(extents=(size * 4, size * 0.02, size * 4), transform=_t((lo[0] + hi[0]) / 2, lo[1] - size * 0.01,
+                                                                            (lo[2] + hi[2]) / 2))
+    parts = [(bunny.positions.reshape(-1, 3), np.arange(len(bunny.positions)).reshape(-1, 3), None, bunny.normals),
+             (ground.vertices, ground.faces, None, None)]
+    return Scene.from_meshes(parts, name="bunny_on_plane")
+
+
+def _t(x, y, z):
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m
+
+
+def _mesh(m):
+    return m.vertices, m.faces
+
+
+def scenes() -> list:
+    """(name, scene, camera) of the report's scenes; shared ones are left out when absent."""
+    out = []
+    yard = courtyard()
+    cam = Camera.framing(yard.bounds, yaw=30, pitch=25)
+    cam.zoom(0.65)
+    out.append(("courtyard", yard, cam))
+    bunny = _bunny_on_plane()
+    if bunny is not None:
+        lo, hi = bunny.bounds
+        cam = Camera.framing(bunny.bounds, yaw=20, pitch=20)
+        cam.zoom(0.35)
+        out.append(("bunny_on_plane", bunny, cam))
+    cornell = SHARED / "CornellBox-Original.obj"
+    if cornell.exists():
+        box = load_scene(cornell)
+        cam = Camera.framing(box.bounds, yaw=0, pitch=0)
+        cam.zoom(0.8)
+        out.append(("cornell_box", box, cam))
+    stairs = _crease_stairs()
+    cam = Camera.framing(stairs.bounds, yaw=35, pitch=30)
+    cam.zoom(0.6)
+    out.append(("crease_stairs", stairs, cam))
+    return out
+
+
+@dataclass
+class Frame:
+    depth: object          # R32F linear view depth texture (guard band included)
+    normals: object
+    projection: np.ndarray
+    mask: np.ndarray       # non-sky output pixels
+    world_p: np.ndarray    # (P, 3) output pixels, NaN for sky
+    world_n: np.ndarray
+    triangles: np.ndarray
+    radius: float
+
+
+class Harness:
+    def __init__(self, ctx, size, guard: int, repeats: int) -> None:
+        self.ctx, self.size, self.guard, self.repeats = ctx, size, guard, repeats
+
+    def frame(self, scene, camera) -> Frame:
+        ctx, (w, h), g = self.ctx, self.size, self.guard
+        gb = GBuffer(ctx, self.size, g)
+        buffers = SceneBuffers(ctx, scene)
+        proj = camera.projection(w / h)
+        view = camera.view()
+        gb.render(buffers, view, proj, albedo=False)
+        buffers.release()
+        lin = np.frombuffer(gb.view_depth.read(), np.float32).reshape(h + 2 * g, w + 2 * g)
+        nrm = np.frombuffer(gb.normals.read(), np.float16).reshape(h + 2 * g, w + 2 * g, 4)[..., :3].astype(np.float64)
+        depth = ctx.texture(gb.input_size, 1, lin.tobytes(), dtype="f4")
+        normals = ctx.texture(gb.input_size, 3, np.ascontiguousarray(nrm, np.float32).tobytes(), dtype="f4")
+        wide = gb.projection(proj)
+        gb.release()
+        from .projection import Projection
+        inner = lin[g:g + h, g:g + w].astype(np.float64)
+        mask = inner > 0
+        ty, tx = np.mgrid[g:g + h, g:g + w]
+        p_view = Projection(wide).view_position(tx, ty, -inner, (w + 2 * g, h + 2 * g))
+        inv = np.linalg.inv(view)
+        world_p = p_view.reshape(-1, 3) @ inv[:3, :3].T + inv[:3, 3]
+        world_p[~mask.ravel()] = np.nan
+        world_n = nrm[g:g + h, g:g + w].reshape(-1, 3) @ inv[:3, :3].T
+        return Frame(depth, normals, wide, mask, world_p, world_n, scene.positions.reshape(-1, 3, 3), scene.default_radius)
+
+    def run(self, cls, frame: Frame, **settings):
+        """(visibility, median ms, min ms) of a pass class on a frame."""
+        times = []
+        with cls(self.ctx, self.size, guard_band=self.guard, radius=settings.pop("radius", frame.radius),
+                 **settings) as p:
+            p.profile = True
+            for i in range(self.repeats + 1):
+                p.run(frame.depth, frame.projection, frame.normals, linear_depth=True)
+                if i:
+                    times.append(p.timings["total"])
+            v = p.read()
+        return v, statistics.median(times), min(times)
+
+    def reference(self, frame: Frame, **rays) -> np.ndarray:
+        with RayMarchReference(self.ctx, self.size, guard_band=self.guard, radius=frame.radius,
+                               **{**REFERENCE_RAYS, **rays}) as ref:
+            ref.run(frame.depth, frame.projection, frame.normals, linear_depth=True)
+            return ref.read()
+
+
+def errors(v, ref, mask) -> dict:
+    d = np.abs(v - ref)[mask]
+    return {"mae": float(d.mean()), "rmse": float(np.sqrt((d * d).mean())), "p99": float(np.percentile(d, 99))}
+
+
+def frontier(points):
+    """Pareto frontier (time ascending, error strictly falling) of (time, error) points."""
+    best, out = math.inf, []
+    for t, e in sorted(points):
+        if e < best:
+            out.append((t, e))
+            best = e
+    return out
+
+
+def time_to_reach(points, target: float):
+    """Interpolated (log-log) time at which a method's frontier first reaches ``target``
+    error; None if it never does."""
+    f = frontier(points)
+    if not f or f[-1][1] > target:
+        return None
+    if f[0][1] <= target:
+        return f[0][0]
+    for (t0, e0), (t1, e1) in zip(f, f[1:]):
+        if e1 <= target < e0:
+            a = (math.log(target) - math.log(e0)) / (math.log(e1) - math.log(e0))
+            return math.exp(math.log(t0) + a * (math.log(t1) - math.log(t0)))
+    return None
+
+
+def _label(settings) -> str:
+    short = {"directions": "K", "steps": "S", "slices": "sl", "line_spacing": "ls", "sample_spacing": "ss",
+             "stack_capacity": "cap"}
+    return " ".join(f"{short.get(k, k)}={v:g}" for k, v in settings.items())
+
+
+def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = False) -> int:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ctx = create_context()
+    out = Path(out)
+    images = out.parent / "images"
+    images.mkdir(parents=True, exist_ok=True)
+    guard = round(0.1 * min(size))
+    harness = Harness(ctx, size, guard, 1 if quick else repeats)
+    grids = {m: (cls, grid[:3] if quick else grid) for m, (cls, grid) in METHODS.items()}
+    if quick:
+        grids["LSAO"] = (LSAOPass, [dict(directions=4), HEADLINE, dict(directions=32)])
+    scene_list = scenes()[:1] if quick else scenes()
+    has_embree = True
+    try:
+        import embreex  # noqa: F401
+    except ImportError:
+        has_embree = False
+
+    lines = ["# What accuracy costs in time", "",
+             f"Machine: {_machine(ctx)}. Times: {'CPU clock around each dispatch (llvmpipe)' if 'llvmpipe' in ctx.info['GL_RENDERER'] else 'GPU timer queries'}, "
+             f"median of {harness.repeats} runs, whole pass (linearize + AO), ms.",
+             f"Resolution {size[0]}x{size[1]} with a {guard}-texel guard band; inverse-square falloff, radius 6 % of each "
+             "scene's bounding-box diagonal; every method gets the same G-buffer (linear depth, normals).",
+             f"References: screen-space ray march ({REFERENCE_RAYS['azimuths']} x {REFERENCE_RAYS['elevations']} "
+             f"stratified cosine-weighted rays, {REFERENCE_RAYS['steps']} steps to 16 R, the depth buffer as a height "
+             "field of infinite thickness) and " + ("embree rays against the real triangles (256 per pixel)."
+                                                   if has_embree else "no ray-traced reference (embreex is not installed)."),
+             "Errors: |V - V_ref| over non-sky pixels: mean (MAE), RMSE, 99th percentile. Seeds fixed.", ""]
+    headline_rows = []
+    total_steps = len(scene_list) * (2 + sum(len(g) for _, g in grids.values()))
+    progress = tqdm(total=total_steps, desc="accuracy", unit="run")
+    for name, scene, camera in scene_list:
+        frame = harness.frame(scene, camera)
+        progress.set_postfix_str(f"{name}: references")
+        ss_ref = harness.reference(frame, **({"azimuths": 8, "elevations": 8, "steps": 48} if quick else {}))
+        progress.update()
+        rt_ref = None
+        if has_embree:
+            rt = raytraced_reference(frame.triangles, frame.world_p, frame.world_n, frame.radius,
+                                     rays=64 if quick else 256)
+            rt_ref = rt.reshape(size[1], size[0])
+        progress.update()
+        results = {m: [] for m in grids}
+        shown = {}
+        for method, (cls, grid) in grids.items():
+            for settings in grid:
+                progress.set_postfix_str(f"{name}: {method} {_label(settings)}")
+                v, t_med, t_min = harness.run(cls, frame, **dict(settings))
+                e_ss = errors(v, ss_ref, frame.mask)
+                e_rt = errors(v, rt_ref, frame.mask) if rt_ref is not None else None
+                results[method].append((settings, t_med, e_ss, e_rt))
+                if settings == IMAGE_SETTINGS[method]:
+                    shown[method] = v
+                progress.update()
+        frame.depth.release()
+        frame.normals.release()
+
+        # table
+        lines += [f"## {name} ({scene.triangle_count} triangles)", ""]
+        rows = []
+        for method, entries in results.items():
+            for settings, t, e_ss, e_rt in entries:
+                rt_cols = [f"{e_rt['mae']:.4f}", f"{e_rt['rmse']:.4f}", f"{e_rt['p99']:.3f}"] if e_rt else ["-"] * 3
+                rows.append([method, _label(settings), f"{t:.1f}", f"{e_ss['mae']:.4f}", f"{e_ss['rmse']:.4f}",
+                             f"{e_ss['p99']:.3f}", *rt_cols])
+        lines += _table(["method", "settings", "ms", "MAE ss", "RMSE ss", "p99 ss", "MAE rt", "RMSE rt", "p99 rt"], rows)
+        lines += [""]
+        ref_gap = errors(ss_ref, rt_ref, frame.mask)["mae"] if rt_ref is not None else None
+        if ref_gap is not None:
+            lines += [f"Screen-space reference vs ray-traced: MAE {ref_gap:.4f} (what no screen-space method can see).", ""]
+
+        # headline: time the others need for LSAO K=16's error
+        lsao16 = next(r for r in results["LSAO"] if r[0] == HEADLINE)
+        target, t_lsao = lsao16[2]["mae"], lsao16[1]
+        cells = [name, f"{target:.4f}", f"{t_lsao:.1f}"]
+        for method in ("HBAO", "GTAO"):
+            pts = [(t, e["mae"]) for _, t, e, _ in results[method]]
+            t_need = time_to_reach(pts, target)
+            cells.append(f"{t_need / t_lsao:.1f}x ({t_need:.1f} ms)" if t_need else
+                         f"not reached (best {min(e for _, e in pts):.4f})")
+        headline_rows.append(cells)
+
+        # plot
+        fig, axes = plt.subplots(1, 2 if rt_ref is not None else 1, figsize=(11 if rt_ref is not None else 6, 4.2),
+                                 squeeze=False)
+        for ax, key, title in zip(axes[0], (2, 3), ("vs screen-space reference", "vs ray-traced reference")):
+            for method, entries in results.items():
+                pts = sorted((r[1], r[key]["mae"]) for r in entries if r[key] is not None)
+                if not pts:
+                    continue
+                ax.plot(*zip(*pts), "o", alpha=0.35, label=None)
+                f = frontier(pts)
+                ax.plot(*zip(*f), "-o", label=method)
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("time per frame (ms)")
+            ax.set_ylabel("mean |V - V_ref|")
+            ax.set_title(f"{name}: {title}")
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend()
+        fig.tight_layout()
+        plot = images / f"accuracy_{name}.png"
+        fig.savefig(plot, dpi=110)
+        plt.close(fig)
+
+        # side by side
+        panels = [("screen-space reference", ss_ref)] + ([("ray-traced reference", rt_ref)] if rt_ref is not None else [])
+        panels += [(f"{m} {_label(IMAGE_SETTINGS[m])}", shown[m]) for m in ("LSAO", "HBAO", "GTAO") if m in shown]
+        errs = [(f"|{m} - ss ref|", np.abs(shown[m] - ss_ref)) for m in ("LSAO", "HBAO", "GTAO") if m in shown]
+        cols = max(len(panels), len(errs))
+        fig, axes = plt.subplots(2, cols, figsize=(3.2 * cols, 4.2), squeeze=False)
+        for ax in axes.ravel():
+            ax.axis("off")
+        for ax, (title, img) in zip(axes[0], panels):
+            ax.imshow(img, cmap="gray", vmin=0, vmax=1, origin="lower")
+            ax.set_title(title, fontsize=8)
+        for ax, (title, img) in zip(axes[1], errs):
+            ax.imshow(img, cmap="magma", vmin=0, vmax=0.25, origin="lower")
+            ax.set_title(title + " (0..0.25)", fontsize=8)
+        fig.tight_layout()
+        side = images / f"accuracy_{name}_images.png"
+        fig.savefig(side, dpi=110)
+        plt.close(fig)
+        lines += [f"![error vs time]({os.path.relpath(plot, out.parent)})", "",
+                  f"![images]({os.path.relpath(side, out.parent)})", ""]
+    progress.close()
+
+    head = ["## Headline: the time HBAO and GTAO need to match LSAO K=16's error", "",
+            "Interpolated (log-log) on each method's error-vs-time frontier (error vs the screen-space reference).", ""]
+    head += _table(["scene", "LSAO K=16 MAE", "LSAO ms", "HBAO needs", "GTAO needs"], headline_rows) + [""]
+    lines[7:7] = head
+
+    if not quick:
+        lines += _scaling(ctx, repeats) + _radius_sweep(ctx, harness, scene_list[0])
+    text = "\n".join(lines)
+    out.write_text(text)
+    print(text)
+    print(f"wrote {out}")
+    return 0
+
+
+def _scaling(ctx, repeats) -> list:
+    """The paper's scaling table: LSAO K=16 against HBAO K=16 N=32 at four resolutions."""
+    rows = []
+    yard = courtyard()
+    for size in tqdm([(800, 600), (1280, 720), (1920, 1080), (2560, 1600)], desc="scaling", unit="size"):
+        cam = Camera.framing(yard.bounds, yaw=30, pitch=25)
+        cam.zoom(0.65)
+        h = Harness(ctx, size, 0, max(2, repeats // 2))
+        frame = h.frame(yard, cam)
+        _, t_l, _ = h.run(LSAOPass, frame, directions=16)
+        _, t_h, _ = h.run(HBAOPass, frame, directions=16, steps=32)
+        frame.depth.release()
+        frame.normals.release()
+        rows.append([f"{size[0]}x{size[1]}", f"{t_l:.1f}", f"{t_h:.1f}", f"{t_h / t_l:.1f}x"])
+    return ["## Scaling with resolution (the paper's table redone)", "",
+            "Courtyard, no guard band. The paper (GTX 480): 7x, 9.5x, 17.7x, 26x.", "",
+            *_table(["resolution", "LSAO K=16 ms", "HBAO K=16 N=32 ms", "ratio"], rows), ""]
+
+
+def _radius_sweep(ctx, harness, scene_entry) -> list:
+    name, scene, camera = scene_entry
+    frame = harness.frame(scene, camera)
+    base = frame.radius
+    rows = []
+    for factor in tqdm((0.25, 0.5, 1.0, 2.0, 4.0), desc="radius sweep", unit="radius"):
+        frame.radius = base * factor
+        ref = harness.reference(frame)
+        cells = [f"{frame.radius:.3g}"]
+        for method in ("LSAO", "HBAO", "GTAO"):
+            cls = METHODS[method][0]
+            v, t, _ = harness.run(cls, frame, **dict(IMAGE_SETTINGS[method]))
+            cells += [f"{t:.1f}", f"{errors(v, ref, frame.mask)['mae']:.4f}"]
+        rows.append(cells)
+    frame.depth.release()
+    frame.normals.release()
+    return [f"## Radius sweep ({name}, fixed settings)", "",
+            "LSAO K=16; HBAO 8 directions x 8 steps; GTAO 4 slices x 8 steps. HBAO and GTAO step over the projected "
+            "radius, so their samples thin out as it grows; LSAO's cost does not depend on it.", "",
+            *_table(["radius", "LSAO ms", "LSAO MAE", "HBAO ms", "HBAO MAE", "GTAO ms", "GTAO MAE"], rows), ""]
