@@ -22,3 +22,4 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/lsao bench --out docs/benchmark.md
+	$(BIN)/lsao bench accuracy --out docs/accuracy.md

@@ -21,6 +21,22 @@ def falloff(d, radius: float, kind: str = "inverse_square"):
     return r2 / (r2 + d * d)
 
 
+def _pcg(v):
+    """glsl/screen_space.glsl's PCG hash, in wrapping uint32 arithmetic."""
+    with np.errstate(over="ignore"):
+        state = v.astype(np.uint32) * np.uint32(747796405) + np.uint32(2891336453)
+        word = ((state >> ((state >> np.uint32(28)) + np.uint32(4))) ^ state) * np.uint32(277803737)
+        return (word >> np.uint32(22)) ^ word
+
+
+def pcg_hash01(tx, ty, salt, seed: int = 0) -> np.ndarray:
+    """The shaders' per-texel jitter hash01(texel, salt) in [0, 1], bit for bit."""
+    with np.errstate(over="ignore"):
+        inner = _pcg(np.asarray(seed * 7919 + salt, np.uint32))
+        h = _pcg(np.asarray(tx, np.uint32) + _pcg(np.asarray(ty, np.uint32) + inner))
+    return h.astype(np.float32) / np.float32(4294967296.0)
+
+
 def cosine_directions(normals: np.ndarray, azimuths: int, elevations: int, jitter: np.ndarray) -> np.ndarray:
     """(P, R, 3) stratified cosine-weighted unit directions about unit normals (P, 3);
     ``jitter`` (P, R, 2) in [0, 1) places each ray within its stratum."""
@@ -60,9 +76,12 @@ def raymarch_reference(view_z: np.ndarray, normals: np.ndarray, projection, radi
     p = proj.view_position(tx, ty, z, (w_in, h_in))
     n = normals[ty, tx].astype(np.float64)
     n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-30)
-    rng = np.random.default_rng(seed)
     rays = azimuths * elevations
-    w = cosine_directions(n, azimuths, elevations, rng.random((len(z), rays, 2)))
+    # the GPU's strata and jitter: ray (i, j) uses salts 2 (i E + j) and 2 (i E + j) + 1
+    k = np.arange(rays)
+    jitter = np.stack([pcg_hash01(tx[:, None], ty[:, None], 2 * k[None], seed),
+                       pcg_hash01(tx[:, None], ty[:, None], 2 * k[None] + 1, seed)], axis=-1).astype(np.float64)
+    w = cosine_directions(n, azimuths, elevations, jitter)
     all_p = proj.view_position(*np.meshgrid(np.arange(w_in), np.arange(h_in)), np.nan_to_num(view_z), (w_in, h_in))
     all_n = normals.astype(np.float64)
     all_n = all_n / np.maximum(np.linalg.norm(all_n, axis=-1, keepdims=True), 1e-30)

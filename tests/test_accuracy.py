@@ -1,0 +1,158 @@
+"""References, baselines and the accuracy harness (issue: what accuracy costs in time)."""
+import numpy as np
+import pytest
+
+import lsao_gl
+from lsao_gl import analytic
+from lsao_gl.accuracy import frontier, time_to_reach
+from lsao_gl.baselines import GTAOPass, HBAOPass, RayMarchReference
+from lsao_gl.projection import perspective
+from lsao_gl.references import raymarch_reference, raytraced_reference
+
+from test_analytic import crease_setup
+
+
+def run(ctx, cls, frame, **kw):
+    h, w = frame.depth.shape
+    d = ctx.texture((w, h), 1, frame.depth.tobytes(), dtype="f4")
+    n = ctx.texture((w, h), 3, np.ascontiguousarray(frame.normals).tobytes(), dtype="f4")
+    try:
+        with cls(ctx, (w, h), **kw) as p:
+            p.run(d, frame.projection, n, linear_depth=False)
+            return p.read()
+    finally:
+        d.release()
+        n.release()
+
+
+def _plane(tilt):
+    return analytic.plane_frame((80, 80), tilt, fov=min(60.0, 1.6 * (90 - tilt)))
+
+
+def _grazing_crease(size=(96, 96)):
+    """Floor y = 0 meeting a wall x = 2 seen at a grazing angle: a wall point at height y has
+    the exact obscurance of a floor point at distance y (symmetry)."""
+    scene = analytic.AnalyticScene([analytic.Plane((0, 0, 0), (0, 1, 0)), analytic.Plane((2, 0, 0), (-1, 0, 0))])
+    cam = analytic.Camera(analytic.look_at((0, 1.0, 3.0), (0.5, 0.6, -3.0)), perspective(60, 1, 0.05, 100))
+    frame = scene.render(cam, size)
+    ty, tx = np.mgrid[0:size[1], 0:size[0]]
+    p = lsao_gl.Projection(frame.projection).view_position(tx, ty, np.nan_to_num(frame.view_z), size)
+    inv = np.linalg.inv(cam.view)
+    world = p @ inv[:3, :3].T + inv[:3, 3]
+    wall = (frame.object_id == 1) & (world[..., 1] > 0.02) & (world[..., 1] < 1.0)
+    return frame, wall, world[..., 1]
+
+
+# ---- references -------------------------------------------------------------------------
+
+@pytest.mark.parametrize("tilt", [0, 60, 85])
+def test_screen_space_reference_plane(ctx, tilt):
+    v = run(ctx, RayMarchReference, _plane(tilt), radius=1.0, azimuths=8, elevations=8, steps=48)
+    assert v.min() >= 0.999
+
+
+def test_screen_space_reference_crease(ctx):
+    frame, wall, height = _grazing_crease()
+    v = run(ctx, RayMarchReference, frame, radius=0.5, azimuths=16, elevations=16, steps=96)
+    exact = 1.0 - analytic.crease_obscurance(height[wall], 0.5, n=256)
+    assert np.abs(v[wall] - exact).mean() < 0.01     # measured 0.0055
+
+
+def test_gpu_and_numpy_screen_space_references_agree(ctx):
+    size = (40, 30)
+    frame = analytic.demo_scene().render(analytic.default_camera(size), size)
+    gpu = run(ctx, RayMarchReference, frame, radius=0.5, azimuths=6, elevations=6, steps=40)
+    ref = raymarch_reference(frame.view_z, frame.normals, frame.projection, 0.5, azimuths=6, elevations=6, steps=40)
+    diff = np.abs(gpu - ref)
+    assert diff.mean() < 1e-3 and np.percentile(diff, 99) < 0.03   # same rays: only float32 hit flips differ
+    assert ref.min() < 0.8
+
+
+def test_ray_traced_reference_plane_and_crease():
+    pytest.importorskip("embreex")
+    big = 50.0
+    floor = np.array([[[-big, 0, -4], [big, 0, -4], [big, 0, big]], [[-big, 0, -4], [big, 0, big], [-big, 0, big]]])
+    wall = np.array([[[-big, 0, -4], [big, 0, -4], [big, big, -4]], [[-big, 0, -4], [big, big, -4], [-big, big, -4]]])
+    xs = np.array([0.02, 0.1, 0.3, 0.6, 1.0, 1.5])
+    points = np.c_[np.zeros(6), np.zeros(6), -4 + xs]
+    up = np.tile([0.0, 1.0, 0.0], (6, 1))
+    assert (raytraced_reference(floor, points, up, 0.5, rays=256) == 1.0).all()
+    v = raytraced_reference(np.concatenate([floor, wall]), points, up, 0.5, rays=4096)
+    assert np.abs(v - (1.0 - analytic.crease_obscurance(xs, 0.5))).max() < 3e-3   # measured 1e-3
+    sky = raytraced_reference(floor, np.full((2, 3), np.nan), up[:2], 0.5, rays=16)
+    assert (sky == 1.0).all()
+
+
+# ---- baselines: the same plane / crease / sky tests as LSAO --------------------------------
+
+BASELINES = [(HBAOPass, dict(directions=16, steps=16)), (GTAOPass, dict(slices=16, steps=8))]
+
+
+@pytest.mark.parametrize("cls, kw", BASELINES, ids=["hbao", "gtao"])
+@pytest.mark.parametrize("tilt", [0, 30, 60, 85])
+def test_baseline_plane(ctx, cls, kw, tilt):
+    v = run(ctx, cls, _plane(tilt), radius=1.0, **kw)
+    assert v[8:-8, 8:-8].min() >= 0.99
+
+
+@pytest.mark.parametrize("cls, kw, bound", [(HBAOPass, dict(directions=16, steps=16), 0.02),
+                                            (GTAOPass, dict(slices=8, steps=16), 0.06)], ids=["hbao", "gtao"])
+def test_baseline_crease(ctx, cls, kw, bound):
+    frame, distance, floor = crease_setup()
+    v = run(ctx, cls, frame, radius=0.5, **kw)
+    table = np.geomspace(0.005, 1.6, 96)
+    exact = 1.0 - np.interp(distance[floor], table, analytic.crease_obscurance(table, 0.5, n=512))
+    # measured: HBAO 0.006, GTAO 0.046 (its falloff blends horizons, an estimator of its own)
+    assert np.abs(v[floor] - exact).mean() < bound
+    bins = np.digitize(distance[floor], np.linspace(0.01, 1.5, 16))
+    means = [v[floor][bins == i].mean() for i in range(1, 16)]
+    assert all(a <= b + 2e-3 for a, b in zip(means, means[1:]))
+
+
+@pytest.mark.parametrize("cls, kw", BASELINES + [(RayMarchReference, dict(azimuths=4, elevations=4, steps=16))],
+                         ids=["hbao", "gtao", "reference"])
+def test_baseline_sky_and_nan(ctx, demo_frame, cls, kw):
+    frame = demo_frame
+    depth = frame.depth.copy()
+    depth[:, :20] = np.nan
+    depth[5:9] = 1.0
+    v = run(ctx, cls, analytic.Frame(depth, frame.view_z, frame.normals, frame.object_id, frame.projection), **kw)
+    assert np.isfinite(v).all() and (v[:, :20] == 1.0).all() and (v[5:9] == 1.0).all() and v.min() < 0.95
+
+
+def test_baselines_need_normals(ctx, demo_frame):
+    h, w = demo_frame.depth.shape
+    d = ctx.texture((w, h), 1, demo_frame.depth.tobytes(), dtype="f4")
+    with HBAOPass(ctx, (w, h)) as p, pytest.raises(ValueError, match="normals"):
+        p.run(d, demo_frame.projection, linear_depth=False)
+    d.release()
+    with pytest.raises(ValueError, match="directions"):
+        HBAOPass(ctx, (8, 8), directions=0)
+
+
+# ---- the harness ---------------------------------------------------------------------------
+
+def test_lsao_error_falls_as_k_grows(ctx):
+    size = (96, 64)
+    frame = analytic.demo_scene().render(analytic.default_camera(size), size)
+    ref = run(ctx, RayMarchReference, frame, radius=0.5, azimuths=16, elevations=8, steps=64)
+    errs = [np.abs(lsao_gl.ambient_obscurance(frame.depth, frame.projection, normals=frame.normals, radius=0.5,
+                                              directions=k, ctx=ctx) - ref).mean() for k in (4, 8, 16, 32)]
+    assert all(a >= b - 5e-4 for a, b in zip(errs, errs[1:])), errs
+    assert errs[-1] < errs[0]
+
+
+def test_frontier_and_interpolation():
+    pts = [(1.0, 0.2), (2.0, 0.1), (3.0, 0.15), (4.0, 0.05)]
+    assert frontier(pts) == [(1.0, 0.2), (2.0, 0.1), (4.0, 0.05)]
+    t = time_to_reach(pts, (0.1 * 0.05) ** 0.5)
+    assert 2.0 < t < 4.0 and abs(t - 2.0 ** 1.5) < 1e-6       # geometric midpoint in log-log
+    assert time_to_reach(pts, 0.01) is None and time_to_reach(pts, 0.5) == 1.0
+
+
+def test_accuracy_report_quick(tmp_path, ctx):
+    from lsao_gl import cli
+    out = tmp_path / "accuracy.md"
+    assert cli.main(["bench", "accuracy", "--quick", "--repeats", "1", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert "Headline" in text and "courtyard" in text and (tmp_path / "images" / "accuracy_courtyard.png").exists()
