@@ -8,7 +8,7 @@ import time
 import moderngl
 import numpy as np
 
-from . import layout
+from . import glstate, layout
 from .context import check_context
 from .projection import Projection
 from .shaders import ShaderLibrary
@@ -191,6 +191,7 @@ class ComputePass:
         self._check_extra(normals)
         self.timings = {}
         values = self.uniforms(projection)
+        saved = glstate.snapshot()
         try:
             lin = self.shaders.compute("linearize.comp", LINEAR_DEPTH=int(linear))
             self._set(lin, values)
@@ -206,6 +207,7 @@ class ComputePass:
                                     | moderngl.TEXTURE_UPDATE_BARRIER_BIT | moderngl.FRAMEBUFFER_BARRIER_BIT)
         finally:
             self._sampler.clear(1)
+            glstate.restore(saved)
         if self.profile:
             self.timings["total"] = sum(self.timings.values())
         return self.visibility

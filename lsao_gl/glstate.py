@@ -24,3 +24,97 @@ def kept_framebuffer(ctx: moderngl.Context):
         else:
             ctx.detect_framebuffer(0).use()
         ctx.viewport = viewport
+
+
+# ---- raw GL bindings the compute passes touch ---------------------------------------------
+# moderngl has no getters for these, so they are read and restored through the GL library
+# itself (GLVND's libOpenGL dispatches to the current context).
+
+import ctypes
+import ctypes.util
+
+_GL = None
+CURRENT_PROGRAM, ACTIVE_TEXTURE, TEXTURE_BINDING_2D, SAMPLER_BINDING = 0x8B8D, 0x84E0, 0x8069, 0x8919
+IMAGE_BINDING = (0x8F3A, 0x8F3B, 0x8F3C, 0x8F3D, 0x8F3E, 0x906E)   # name, level, layered, layer, access, format
+SSBO_BINDING, SSBO_START, SSBO_SIZE = 0x90D3, 0x90D4, 0x90D5
+TEXTURE0, TEXTURE_2D, SHADER_STORAGE_BUFFER = 0x84C0, 0x0DE1, 0x90D2
+
+
+def gl_library():
+    """The GL entry points, or None where no GL library can be loaded (state then is not
+    restored: documented)."""
+    global _GL
+    if _GL is None:
+        for name in ("OpenGL", "GL"):
+            path = ctypes.util.find_library(name)
+            if path:
+                try:
+                    _GL = ctypes.CDLL(path)
+                    break
+                except OSError:
+                    continue
+        else:
+            _GL = False
+    return _GL or None
+
+
+def _get(gl, pname) -> int:
+    v = ctypes.c_int(0)
+    gl.glGetIntegerv(pname, ctypes.byref(v))
+    return v.value
+
+
+def _get_i(gl, pname, index) -> int:
+    v = ctypes.c_int(0)
+    gl.glGetIntegeri_v(pname, index, ctypes.byref(v))
+    return v.value
+
+
+def _get_i64(gl, pname, index) -> int:
+    v = ctypes.c_int64(0)
+    gl.glGetInteger64i_v(pname, index, ctypes.byref(v))
+    return v.value
+
+
+def snapshot(texture_units=(1,), image_units=(0,), storage_bindings=(0, 1, 2, 3)) -> dict | None:
+    """The bindings a pass is about to change (None without a GL library)."""
+    gl = gl_library()
+    if gl is None:
+        return None
+    state = {"program": _get(gl, CURRENT_PROGRAM), "active": _get(gl, ACTIVE_TEXTURE), "units": {}, "images": {},
+             "buffers": {}}
+    for unit in texture_units:
+        gl.glActiveTexture(TEXTURE0 + unit)
+        state["units"][unit] = (_get(gl, TEXTURE_BINDING_2D), _get(gl, SAMPLER_BINDING))
+    gl.glActiveTexture(state["active"])
+    for unit in image_units:
+        state["images"][unit] = tuple(_get_i(gl, p, unit) for p in IMAGE_BINDING)
+    for index in storage_bindings:
+        state["buffers"][index] = (_get_i(gl, SSBO_BINDING, index), _get_i64(gl, SSBO_START, index),
+                                   _get_i64(gl, SSBO_SIZE, index))
+    return state
+
+
+def restore(state: dict | None) -> None:
+    """Rebind what :func:`snapshot` saw; names deleted since (an app's released object that
+    stayed in a binding) are restored as 0, since GL refuses deleted names."""
+    if state is None:
+        return
+    gl = gl_library()
+    program = state["program"]
+    gl.glUseProgram(program if program and gl.glIsProgram(program) else 0)
+    for unit, (texture, sampler) in state["units"].items():
+        gl.glActiveTexture(TEXTURE0 + unit)
+        gl.glBindTexture(TEXTURE_2D, texture if texture and gl.glIsTexture(texture) else 0)
+        gl.glBindSampler(unit, sampler if sampler and gl.glIsSampler(sampler) else 0)
+    gl.glActiveTexture(state["active"])
+    for unit, (name, level, layered, layer, access, fmt) in state["images"].items():
+        alive = bool(name) and bool(gl.glIsTexture(name))
+        gl.glBindImageTexture(unit, name if alive else 0, level if alive else 0, layered if alive else 0,
+                              layer if alive else 0, access, fmt)
+    for index, (name, start, size) in state["buffers"].items():
+        alive = bool(name) and bool(gl.glIsBuffer(name))
+        if alive and size:
+            gl.glBindBufferRange(SHADER_STORAGE_BUFFER, index, name, ctypes.c_ssize_t(start), ctypes.c_ssize_t(size))
+        else:
+            gl.glBindBufferBase(SHADER_STORAGE_BUFFER, index, name if alive else 0)
