@@ -88,6 +88,7 @@ def _render_depth_texture(ctx, frame):
     vao.render(moderngl.TRIANGLES, vertices=3)
     ctx.depth_func = "<"
     ctx.disable(moderngl.DEPTH_TEST)
+    ctx.detect_framebuffer(0).use()   # never release a bound framebuffer (moderngl would rebind it)
     for obj in (vao, prog, fbo, src):
         obj.release()
     return depth
