@@ -69,6 +69,7 @@ struct Orientation {
 layout(std430, binding = 1) readonly buffer Orientations { Orientation orientations[]; };
 uniform int u_orientation_count;
 uniform int u_sample_spacing;
+uniform int u_sample_phase;    // samples at u = k * spacing + phase (anchored at the output)
 
 const int FIX_ONE = 65536;
 
@@ -106,7 +107,7 @@ ivec2 line_samples(Orientation o, int line) {
         return ivec2(1, 0);
     }
     int s = u_sample_spacing;
-    return ivec2(floor_div(lo + s - 1, s), floor_div(hi, s));
+    return ivec2(floor_div(lo - u_sample_phase + s - 1, s), floor_div(hi - u_sample_phase, s));
 }
 
 bool in_output(ivec2 texel) {

@@ -26,11 +26,11 @@ void main() {
         Orientation o = orientations[i];
         ivec2 uv = o.layout_.x == 0 ? texel : texel.yx;
         float line_spacing = float(o.layout_.z) / float(FIX_ONE);
-        int k0 = floor_div(uv.x, u_sample_spacing);
+        int k0 = floor_div(uv.x - u_sample_phase, u_sample_spacing);
         float sum = 0.0;
         float weight = 0.0;
         for (int dk = 0; dk < 2; ++dk) {
-            int u = (k0 + dk) * u_sample_spacing;
+            int u = (k0 + dk) * u_sample_spacing + u_sample_phase;
             float w_major = 1.0 - abs(float(u - uv.x)) / float(u_sample_spacing);
             if (w_major <= 0.0) continue;
             // Line whose unrounded position is at or just below this texel's centre.

@@ -11,7 +11,7 @@ uniform int u_total_lines;
 void walk(Orientation o, int orientation, int line, ivec2 ks, int sign) {
     int k_end = sign > 0 ? ks.y + 1 : ks.x - 1;
     for (int k = sign > 0 ? ks.x : ks.y; k != k_end; k += sign) {
-        int u = k * u_sample_spacing;
+        int u = k * u_sample_spacing + u_sample_phase;
         ivec2 texel = texel_of(o, u, line_row(o, line, u));
         vec2 centre;
         float z = line_sample(o, line, u, texel, centre);

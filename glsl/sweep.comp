@@ -55,13 +55,13 @@ void sweep(Orientation o, int orientation, int line, ivec2 ks, int sign) {
     vec2 side = -float(sign) * o.direction.xy;      // where earlier samples lie, in texels
     int k_end = sign > 0 ? ks.y + 1 : ks.x - 1;
     for (int k = sign > 0 ? ks.x : ks.y; k != k_end; k += sign) {
-        int u = k * u_sample_spacing;
+        int u = k * u_sample_spacing + u_sample_phase;
         ivec2 texel = texel_of(o, u, line_row(o, line, u));
         // Skip a run of sky in this tight loop rather than in the full step below.
         float z = fetch_z(texel);
         while (is_sky(z) && k + sign != k_end) {
             k += sign;
-            u = k * u_sample_spacing;
+            u = k * u_sample_spacing + u_sample_phase;
             texel = texel_of(o, u, line_row(o, line, u));
             z = fetch_z(texel);
         }

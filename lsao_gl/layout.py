@@ -4,7 +4,7 @@ Orientation i of K/2 has angle pi * i / (K/2). Its lines run along the major axi
 |cos| >= |sin|, else y); line j passes the minor coordinate (j*L + M*u + B) / 2^16 at major
 coordinate u, and its sample at u is the texel floor((j*L + M*u + B) / 2^16). L (line
 spacing), M (slope) and B (offset, with the +0.5 of rounding) are 16.16 fixed point, so the GPU
-and numpy visit exactly the same texels. Samples sit at u = k * sample_spacing.
+and numpy visit exactly the same texels. Samples sit at u = k * sample_spacing + phase, phase = origin mod sample_spacing.
 """
 from __future__ import annotations
 
@@ -36,8 +36,9 @@ class Orientation:
         """Minor texel coordinate of `line` at major coordinate `u` (numpy or int)."""
         return (line * self.spacing + self.slope * u + self.base) // FIX_ONE
 
-    def samples(self, line: int, major_size: int, minor_size: int, sample_spacing: int):
-        """Inclusive range (k_lo, k_hi) of sample indices inside the input; empty if lo > hi."""
+    def samples(self, line: int, major_size: int, minor_size: int, sample_spacing: int, phase: int = 0):
+        """Inclusive range (k_lo, k_hi) of sample indices (u = k * sample_spacing + phase)
+        inside the input; empty if lo > hi."""
         c = line * self.spacing + self.base
         lo, hi = 0, major_size - 1
         top = minor_size * FIX_ONE
@@ -51,11 +52,13 @@ class Orientation:
         elif not 0 <= c < top:
             return 1, 0
         s = sample_spacing
-        return (lo + s - 1) // s, hi // s
+        return (lo - phase + s - 1) // s, (hi - phase) // s
 
 
-def orientations(directions: int, line_spacing: float, sample_spacing: int, input_size) -> list:
-    """The K/2 orientations for an input of (width, height) texels."""
+def orientations(directions: int, line_spacing: float, sample_spacing: int, input_size, origin: int = 0) -> list:
+    """The K/2 orientations for an input of (width, height) texels. The lattice of lines and
+    samples is anchored at texel (origin, origin) -- the output's first pixel -- so that a
+    guard band adds lines around the output without moving the ones through it."""
     width, height = input_size
     count = directions // 2
     spacing = int(round(line_spacing * FIX_ONE))
@@ -68,12 +71,13 @@ def orientations(directions: int, line_spacing: float, sample_spacing: int, inpu
         slope = int(round(ratio * FIX_ONE))
         major, minor = (width, height) if axis == 0 else (height, width)
         reach = slope * (major - 1)
-        j_min = -((HALF + max(0, reach)) // spacing)                      # ceil(-(H+max)/L)
-        j_max = -(-(minor * FIX_ONE - HALF - min(0, reach)) // spacing) - 1  # ceil(...) - 1
+        c0 = HALF + origin * FIX_ONE - slope * origin                      # line 0 passes (origin, origin)
+        j_min = -((c0 + max(0, reach)) // spacing)                        # ceil(-(c0+max)/L)
+        j_max = -(-(minor * FIX_ONE - c0 - min(0, reach)) // spacing) - 1  # ceil(...) - 1
         line_count = max(0, j_max - j_min + 1)
         step_minor = sample_spacing * slope / FIX_ONE
         step = (sample_spacing, step_minor) if axis == 0 else (step_minor, sample_spacing)
-        result.append(Orientation(angle, axis, slope, spacing, j_min * spacing + HALF,
+        result.append(Orientation(angle, axis, slope, spacing, j_min * spacing + c0,
                                   line_count, first, step, 1.0))
         first += line_count
     return result

@@ -42,7 +42,8 @@ class LSAOPass(ComputePass):
     def _build(self) -> None:
         s = self.settings
         w, h = self.size
-        self.orientations = layout.orientations(s.directions, s.line_spacing, s.sample_spacing, self.input_size)
+        self.orientations = layout.orientations(s.directions, s.line_spacing, s.sample_spacing, self.input_size,
+                                                s.guard_band)
         self.total_lines = layout.total_lines(self.orientations)
         self._records = self.ctx.buffer(reserve=4 * len(self.orientations) * w * h)
         self._orient_buffer = self.ctx.buffer(layout.pack(self.orientations))
@@ -61,7 +62,8 @@ class LSAOPass(ComputePass):
     def uniforms(self, projection) -> dict:
         s = self.settings
         return dict(super().uniforms(projection), u_radius=s.radius, u_orientation_count=len(self.orientations),
-                    u_sample_spacing=s.sample_spacing, u_total_lines=self.total_lines,
+                    u_sample_spacing=s.sample_spacing, u_sample_phase=s.guard_band % s.sample_spacing,
+                    u_total_lines=self.total_lines,
                     u_depth_tolerance=s.depth_tolerance)
 
     def _defines(self) -> dict:

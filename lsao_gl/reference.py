@@ -88,9 +88,10 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
     out_h, out_w = records.shape[1:]
     major, minor = (w_in, h_in) if o.axis == 0 else (h_in, w_in)
     s = settings.sample_spacing
+    phase = g % s
     cap = settings.stack_capacity
     lines = np.arange(o.line_count)
-    extents = np.array([o.samples(j, major, minor, s) for j in lines], dtype=np.int64).reshape(-1, 2)
+    extents = np.array([o.samples(j, major, minor, s, phase) for j in lines], dtype=np.int64).reshape(-1, 2)
     lo, hi = extents[:, 0], extents[:, 1]
     length = np.maximum(hi - lo + 1, 0)
     if length.size == 0 or length.max() <= 0:
@@ -103,7 +104,7 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
         for step in range(int(length.max())):
             live = lines[step < length]
             k = (lo[live] + step) if sign > 0 else (hi[live] - step)
-            u = k * s
+            u = k * s + phase
             v = o.row(live, u)
             x, y = (u, v) if o.axis == 0 else (v, u)
             z, cx, cy = line_sample(o, live, u, view_z, projection, settings)
@@ -147,6 +148,7 @@ def _gather(orients, view_z, settings, records):
     g = settings.guard_band
     out_h, out_w = records.shape[1:]
     s = settings.sample_spacing
+    phase = g % s
     ty, tx = np.mgrid[g:g + out_h, g:g + out_w]
     z = view_z[ty, tx]
     obscurance = np.zeros((out_h, out_w))
@@ -154,11 +156,11 @@ def _gather(orients, view_z, settings, records):
     for i, o in enumerate(orients):
         uu, vv = (tx, ty) if o.axis == 0 else (ty, tx)
         spacing = o.spacing / FIX_ONE
-        k0 = uu // s
+        k0 = (uu - phase) // s
         acc = np.zeros((out_h, out_w))
         wsum = np.zeros((out_h, out_w))
         for dk in (0, 1):
-            u = (k0 + dk) * s
+            u = (k0 + dk) * s + phase
             w_major = 1.0 - np.abs(u - uu) / s
             below = (vv * FIX_ONE - o.slope * u - o.base + FIX_ONE // 2) // o.spacing
             for dl in (0, 1):
@@ -192,7 +194,7 @@ def reference_obscurance(view_z: np.ndarray, projection, settings: Settings,
     h_in, w_in = view_z.shape
     g = settings.guard_band
     out_h, out_w = h_in - 2 * g, w_in - 2 * g
-    orients = orientations(settings.directions, settings.line_spacing, settings.sample_spacing, (w_in, h_in))
+    orients = orientations(settings.directions, settings.line_spacing, settings.sample_spacing, (w_in, h_in), g)
     records = np.zeros((len(orients), out_h, out_w))
     nrm = None if normals is None else np.asarray(normals, dtype=np.float64)
     for i, o in enumerate(orients):

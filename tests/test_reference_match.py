@@ -40,12 +40,13 @@ def test_shader_matches_reference(ctx, demo_frame, settings, use_normals):
     assert ref.min() < 0.9   # the scene is non-trivial: something is occluded
 
 
-def test_guard_band_matches_reference(ctx):
-    size, g = (64, 48), 6
+@pytest.mark.parametrize("g, extra", [(6, {}), (5, dict(sample_spacing=2, line_spacing=1.5))])
+def test_guard_band_matches_reference(ctx, g, extra):
+    size = (64, 48)
     cam = analytic.default_camera(size)
     wide = analytic.Camera(cam.view, with_guard_band(cam.projection, size, g))
     frame = analytic.demo_scene().render(wide, (size[0] + 2 * g, size[1] + 2 * g))
-    gpu, ref = _compare(frame, ctx, guard_band=g)
+    gpu, ref = _compare(frame, ctx, guard_band=g, **extra)
     assert gpu.shape == (size[1], size[0])
     assert np.abs(gpu - ref).max() < 1e-4
 
