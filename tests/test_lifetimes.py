@@ -1,0 +1,71 @@
+"""No leaks over many frames with resizes and settings changes; temporal stability."""
+import gc
+import os
+
+
+from lsao_gl.renderer import MODES, Renderer
+from lsao_gl.scene import Camera, courtyard
+from lsao_gl.stability import frame_to_frame_change, moving_frames
+
+def live_gl_objects() -> dict:
+    """Live GL names per kind, counted by the GL itself (a leaked texture that Python has
+    forgotten still counts): glIs* over every name below a freshly generated one."""
+    import ctypes
+    from lsao_gl import glstate
+    gl = glstate.gl_library()
+    gc.collect()
+    counts = {}
+    for kind, gen, delete, alive in (("textures", gl.glGenTextures, gl.glDeleteTextures, gl.glIsTexture),
+                                     ("buffers", gl.glGenBuffers, gl.glDeleteBuffers, gl.glIsBuffer),
+                                     ("framebuffers", gl.glGenFramebuffers, gl.glDeleteFramebuffers, gl.glIsFramebuffer),
+                                     ("vertex arrays", gl.glGenVertexArrays, gl.glDeleteVertexArrays, gl.glIsVertexArray),
+                                     ("samplers", gl.glGenSamplers, gl.glDeleteSamplers, gl.glIsSampler)):
+        probe = ctypes.c_uint()
+        gen(1, ctypes.byref(probe))
+        counts[kind] = sum(1 for name in range(1, probe.value + 64) if name != probe.value and alive(name))
+        delete(1, ctypes.byref(probe))
+    counts["programs"] = sum(1 for name in range(1, 4096) if gl.glIsProgram(name))
+    return counts
+
+
+def rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
+
+
+def test_500_frames_with_resizes_and_settings_changes_do_not_leak(ctx):
+    scene = courtyard()
+    camera = Camera.framing(scene.bounds)
+    from lsao_gl import glstate
+    if glstate.gl_library() is None:
+        import pytest
+        pytest.skip("no GL library to count objects with")
+    renderer = Renderer(ctx, scene, (40, 30))
+    sizes = [(40, 30), (48, 36), (33, 25)]
+    counts, memory = [], []
+    for frame in range(500):
+        renderer.resize(sizes[frame % 3])
+        if frame % 7 == 0:
+            renderer.update(directions=(8, 16, 12)[frame % 3], radius=0.5 + (frame % 5) * 0.3)
+        if frame % 50 == 0:
+            renderer.update(guard_band=(frame // 50) % 2 * 4, use_normals=frame % 100 == 0)
+        camera.orbit(1.0, 0.0)
+        renderer.render(camera, MODES[frame % len(MODES)])
+        if frame in (99, 499):
+            counts.append(live_gl_objects())
+            memory.append(rss_mb())
+    renderer.release()
+    assert counts[1] == counts[0], counts                  # the count of live GL objects is flat
+    assert memory[1] - memory[0] < 40.0, memory           # and the process memory (MB) too
+    after = live_gl_objects()
+    assert all(after[k] < counts[0][k] for k in ("textures", "buffers", "framebuffers", "programs"))
+
+
+def test_lsao_is_steadier_than_per_pixel_jitter_under_a_moving_camera(ctx):
+    from lsao_gl.baselines import HBAOPass
+    from lsao_gl.lsao_pass import LSAOPass
+    frames, proj = moving_frames(size=(64, 48), frames=4)
+    lsao = frame_to_frame_change(ctx, LSAOPass, frames, proj, directions=16)
+    hbao = frame_to_frame_change(ctx, HBAOPass, frames, proj, directions=8, steps=8)
+    # measured at 96x72: LSAO mean 0.0013, HBAO 0.0085 (docs/stability.md)
+    assert lsao["mean"] < 0.005 and lsao["mean"] < 0.5 * hbao["mean"]
