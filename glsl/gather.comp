@@ -1,11 +1,12 @@
-// Pass 3 (gather): each output pixel interpolates, per orientation, the records of the two
-// nearest lines at the two nearest sample columns, weighted by distance and depth agreement,
-// then averages the orientations. AO out: visibility V = 1 - obscurance in [0, 1].
+// Pass 3 (gather): each output pixel interpolates, per orientation, the (occlusion, measure)
+// records of the two nearest lines at the two nearest sample columns, weighted by distance and
+// depth agreement. AO out: V = 1 - sum of occlusion / sum of measure over the orientations
+// (the measure is 1 for the paper and horizon estimators: V = 1 - mean obscurance).
 #version 430
 layout(local_size_x = 64) in;   // one 8x8 tile per workgroup
 #include "common.glsl"
 
-layout(std430, binding = 0) readonly buffer Records { float records[]; };
+layout(std430, binding = 0) readonly buffer Records { vec2 records[]; };
 layout(r32f, binding = 0) uniform writeonly image2D u_visibility;
 
 void main() {
@@ -27,7 +28,7 @@ void main() {
         ivec2 uv = o.layout_.x == 0 ? texel : texel.yx;
         float line_spacing = float(o.layout_.z) / float(FIX_ONE);
         int k0 = floor_div(uv.x - u_sample_phase, u_sample_spacing);
-        float sum = 0.0;
+        vec2 sum = vec2(0.0);
         float weight = 0.0;
         for (int dk = 0; dk < 2; ++dk) {
             int u = (k0 + dk) * u_sample_spacing + u_sample_phase;
@@ -55,8 +56,8 @@ void main() {
         }
         // An orientation with no agreeing tap says nothing about this pixel: leave it out.
         if (weight > 0.0) {
-            obscurance += o.direction.z * sum / weight;
-            total_weight += o.direction.z;
+            obscurance += o.direction.z * sum.x / weight;
+            total_weight += o.direction.z * sum.y / weight;
         }
     }
     float v = total_weight > 0.0 ? 1.0 - obscurance / total_weight : 1.0;

@@ -25,12 +25,19 @@ from .scene.mesh import Scene
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "scenes"
 LSAO_GRID = [dict(directions=k) for k in (4, 8, 12, 16, 24, 32, 64)] + [
     dict(directions=16, line_spacing=2.0), dict(directions=16, sample_spacing=2),
-    dict(directions=32, line_spacing=2.0, sample_spacing=2), dict(directions=16, stack_capacity=4)]
+    dict(directions=32, line_spacing=2.0, sample_spacing=2),
+    *[dict(directions=16, stack_capacity=c) for c in (4, 8, 32)]]
+MODE_GRID = lambda **mode: [dict(directions=k, **mode) for k in (4, 8, 16, 32)]
 HBAO_GRID = [dict(directions=d, steps=s) for d in (4, 8, 16) for s in (4, 8, 16, 32)]
 GTAO_GRID = [dict(slices=n, steps=s) for n in (1, 2, 4, 8) for s in (4, 8, 16)]
-METHODS = {"LSAO": (LSAOPass, LSAO_GRID), "HBAO": (HBAOPass, HBAO_GRID), "GTAO": (GTAOPass, GTAO_GRID)}
+METHODS = {"LSAO": (LSAOPass, LSAO_GRID),
+           "LSAO paper": (LSAOPass, MODE_GRID(estimator="paper", occluders="largest")),
+           "LSAO horizon largest": (LSAOPass, MODE_GRID(estimator="horizon", occluders="largest")),
+           "LSAO cosine stack": (LSAOPass, MODE_GRID(estimator="cosine", occluders="stack")),
+           "HBAO": (HBAOPass, HBAO_GRID), "GTAO": (GTAOPass, GTAO_GRID)}
 HEADLINE = dict(directions=16)
-IMAGE_SETTINGS = {"LSAO": dict(directions=16), "HBAO": dict(directions=8, steps=8), "GTAO": dict(slices=4, steps=8)}
+IMAGE_SETTINGS = {"LSAO": dict(directions=16), "HBAO": dict(directions=8, steps=8), "GTAO": dict(slices=4, steps=8),
+                  "LSAO paper": dict(directions=16, estimator="paper", occluders="largest")}
 REFERENCE_RAYS = dict(azimuths=32, elevations=16, steps=96)
 
 
@@ -189,8 +196,8 @@ def time_to_reach(points, target: float):
 
 def _label(settings) -> str:
     short = {"directions": "K", "steps": "S", "slices": "sl", "line_spacing": "ls", "sample_spacing": "ss",
-             "stack_capacity": "cap"}
-    return " ".join(f"{short.get(k, k)}={v:g}" for k, v in settings.items())
+             "stack_capacity": "cap", "estimator": "", "occluders": ""}
+    return " ".join(f"{short.get(k, k)}={v:g}" if not isinstance(v, str) else v for k, v in settings.items())
 
 
 def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = False) -> int:
@@ -206,7 +213,9 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
     harness = Harness(ctx, size, guard, 1 if quick else repeats)
     grids = {m: (cls, grid[:3] if quick else grid) for m, (cls, grid) in METHODS.items()}
     if quick:
+        grids = {m: g for m, g in grids.items() if m in ("LSAO", "LSAO paper", "HBAO", "GTAO")}
         grids["LSAO"] = (LSAOPass, [dict(directions=4), HEADLINE, dict(directions=32)])
+        grids["LSAO paper"] = (LSAOPass, [dict(directions=16, estimator="paper", occluders="largest")])
     scene_list = scenes()[:1] if quick else scenes()
     has_embree = True
     try:
@@ -270,7 +279,9 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
         # headline: time the others need for LSAO K=16's error
         lsao16 = next(r for r in results["LSAO"] if r[0] == HEADLINE)
         target, t_lsao = lsao16[2]["mae"], lsao16[1]
-        cells = [name, f"{target:.4f}", f"{t_lsao:.1f}"]
+        paper = next((r for r in results.get("LSAO paper", []) if r[0].get("directions") == 16), None)
+        cells = [name, f"{target:.4f}", f"{t_lsao:.1f}",
+                 f"{paper[2]['mae']:.4f} ({paper[1]:.1f} ms)" if paper else "-"]
         for method in ("HBAO", "GTAO"):
             pts = [(t, e["mae"]) for _, t, e, _ in results[method]]
             t_need = time_to_reach(pts, target)
@@ -303,8 +314,9 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
 
         # side by side
         panels = [("screen-space reference", ss_ref)] + ([("ray-traced reference", rt_ref)] if rt_ref is not None else [])
-        panels += [(f"{m} {_label(IMAGE_SETTINGS[m])}", shown[m]) for m in ("LSAO", "HBAO", "GTAO") if m in shown]
-        errs = [(f"|{m} - ss ref|", np.abs(shown[m] - ss_ref)) for m in ("LSAO", "HBAO", "GTAO") if m in shown]
+        order = ("LSAO", "LSAO paper", "HBAO", "GTAO")
+        panels += [(f"{m} {_label(IMAGE_SETTINGS[m])}", shown[m]) for m in order if m in shown]
+        errs = [(f"|{m} - ss ref|", np.abs(shown[m] - ss_ref)) for m in order if m in shown]
         cols = max(len(panels), len(errs))
         fig, axes = plt.subplots(2, cols, figsize=(3.2 * cols, 4.2), squeeze=False)
         for ax in axes.ravel():
@@ -325,7 +337,8 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
 
     head = ["## Headline: the time HBAO and GTAO need to match LSAO K=16's error", "",
             "Interpolated (log-log) on each method's error-vs-time frontier (error vs the screen-space reference).", ""]
-    head += _table(["scene", "LSAO K=16 MAE", "LSAO ms", "HBAO needs", "GTAO needs"], headline_rows) + [""]
+    head += _table(["scene", "LSAO K=16 MAE", "LSAO ms", "paper mode K=16 MAE (ms)", "HBAO needs", "GTAO needs"],
+                   headline_rows) + [""]
     lines[7:7] = head
 
     if not quick:

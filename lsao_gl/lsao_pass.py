@@ -45,9 +45,10 @@ class LSAOPass(ComputePass):
         self.orientations = layout.orientations(s.directions, s.line_spacing, s.sample_spacing, self.input_size,
                                                 s.guard_band)
         self.total_lines = layout.total_lines(self.orientations)
-        self._records = self.ctx.buffer(reserve=4 * len(self.orientations) * w * h)
+        self._records = self.ctx.buffer(reserve=8 * len(self.orientations) * w * h)   # vec2 per record
         self._orient_buffer = self.ctx.buffer(layout.pack(self.orientations))
         self._objects += [self._records, self._orient_buffer]
+        self._normals_from_depth = None      # allocated on the first run that needs it
 
     def update(self, **overrides) -> None:
         """Change settings; size-dependent resources are rebuilt only when needed."""
@@ -69,12 +70,30 @@ class LSAOPass(ComputePass):
     def _defines(self) -> dict:
         return dict(FALLOFF_QUADRATIC=int(self.settings.falloff == "quadratic"))
 
+    def _normal_source(self, normals) -> int:
+        """0: none (the paper's estimator), 1: the app's texture, 2: reconstructed from depth."""
+        if self.settings.estimator == "paper":
+            return 0
+        return 1 if normals is not None else 2
+
     def _compute(self, values: dict, normals) -> None:
         s = self.settings
-        sweep = self.shaders.compute("sweep.comp", USE_NORMALS=int(normals is not None),
-                                     STACK_CAPACITY=s.stack_capacity, **self._defines())
+        source = self._normal_source(normals)
+        if source == 2:
+            if self._normals_from_depth is None:
+                self._normals_from_depth = self.ctx.buffer(reserve=16 * self.input_size[0] * self.input_size[1])
+                self._objects.append(self._normals_from_depth)
+            rebuild = self.shaders.compute("normals.comp")
+            self._set(rebuild, values)
+            self._normals_from_depth.bind_to_storage_buffer(3)
+            iw, ih = self.input_size
+            self._stage("normals", rebuild, ((iw + 7) // 8, (ih + 7) // 8))
+            self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+        sweep = self.shaders.compute("sweep.comp", NORMALS=source, STACK_CAPACITY=s.stack_capacity,
+                                     ESTIMATOR=("paper", "horizon", "cosine").index(s.estimator),
+                                     OCCLUDERS=int(s.occluders == "stack"), **self._defines())
         self._set(sweep, values)
-        if normals is not None:
+        if source == 1:
             self._bind_normals(sweep, normals)
         self._records.bind_to_storage_buffer(0)
         self._orient_buffer.bind_to_storage_buffer(1)

@@ -31,19 +31,53 @@ def toward_eye(p: np.ndarray, projection: Projection) -> np.ndarray:
     return np.where(length > 0, -p / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
 
 
+def pop_tangent(settings: Settings) -> float:
+    return FIXED_TANGENT if settings.estimator == "paper" else -1.0
+
+
 def occluder(o: np.ndarray, p: np.ndarray, e: np.ndarray, settings: Settings):
-    """(elevation cos(v, e), pop weight) of occluders o for receivers p; see glsl/sweep.comp."""
+    """(elevation cos(v, e), pop weight, distance) of occluders o for receivers p; see
+    glsl/sweep.comp."""
     v = o - p
     dist = np.linalg.norm(v, axis=-1)
     valid = dist > 1e-7 * (1.0 + np.linalg.norm(p, axis=-1))
     c = np.where(valid, np.sum(v * e, axis=-1) / np.where(valid, dist, 1.0), -1.0)
-    w = np.where(valid, np.maximum(0.0, c - FIXED_TANGENT) * falloff(dist, settings), 0.0)
-    return c, w
+    w = np.where(valid, np.maximum(0.0, c - pop_tangent(settings)) * falloff(dist, settings), 0.0)
+    return c, w, np.where(valid, dist, 0.0)
 
 
-def receiver_tangent(texels, centres, p, e, side, normals, projection, input_size):
-    if normals is None:
-        return np.full(len(p), FIXED_TANGENT)
+def slice_measure(theta, gamma):
+    return -0.25 * np.cos(2.0 * theta - gamma) + 0.5 * theta * np.sin(gamma)
+
+
+def reconstruct_normals(view_z: np.ndarray, projection: Projection) -> np.ndarray:
+    """glsl/normals.comp: the cross product of the smaller one-sided differences."""
+    h, w = view_z.shape
+    ty, tx = np.mgrid[0:h, 0:w]
+    p = projection.view_position(tx, ty, np.nan_to_num(view_z), (w, h))
+    sky = np.isnan(view_z)
+    pad = np.full((h + 2, w + 2, 3), np.nan)
+    pad[1:-1, 1:-1] = np.where(sky[..., None], np.nan, p)
+
+    def smaller(minus, plus):
+        a, b = p - minus, plus - p
+        a_ok, b_ok = ~np.isnan(a[..., 0]), ~np.isnan(b[..., 0])
+        pick_a = a_ok & (~b_ok | (np.abs(np.nan_to_num(a[..., 2])) <= np.abs(np.nan_to_num(b[..., 2]))))
+        out = np.where(pick_a[..., None], a, np.where(b_ok[..., None], b, 0.0))
+        return np.nan_to_num(out)
+
+    dx = smaller(pad[1:-1, :-2], pad[1:-1, 2:])
+    dy = smaller(pad[:-2, 1:-1], pad[2:, 1:-1])
+    c = np.cross(dx, dy)
+    length = np.linalg.norm(c, axis=-1, keepdims=True)
+    e = toward_eye(p.reshape(-1, 3), projection).reshape(p.shape)
+    n = np.where(length > 0, c / np.where(length > 0, length, 1.0), e)
+    n = np.where((np.sum(n * e, axis=-1) < 0)[..., None], -n, n)
+    return np.where(sky[..., None], [0.0, 0.0, 1.0], n)
+
+
+def slice_normal(texels, centres, p, e, side, normals, projection, input_size):
+    """(a, b): the receiver normal's components along e and along the side direction."""
     x, y = texels
     n = normals[y, x].astype(np.float64)
     q = projection.view_position(centres[0] + side[0], centres[1] + side[1], p[:, 2], input_size) - p
@@ -55,7 +89,7 @@ def receiver_tangent(texels, centres, p, e, side, normals, projection, input_siz
     nl_safe = np.where(nl > 0, nl, 1.0)
     a = np.maximum(np.sum(n * e, axis=-1) / nl_safe, 1e-3)
     b = np.sum(n * d, axis=-1) / nl_safe
-    return np.where(ok, -b / np.hypot(a, b), FIXED_TANGENT)
+    return np.where(ok, a, 1.0), np.where(ok, b, 0.0)
 
 
 def line_sample(o, lines, u, view_z, projection, settings):
@@ -85,7 +119,7 @@ def line_sample(o, lines, u, view_z, projection, settings):
 def _sweep_orientation(o, index, view_z, projection, settings, normals, records):
     h_in, w_in = view_z.shape
     g = settings.guard_band
-    out_h, out_w = records.shape[1:]
+    out_h, out_w = records.shape[1:3]
     major, minor = (w_in, h_in) if o.axis == 0 else (h_in, w_in)
     s = settings.sample_spacing
     phase = g % s
@@ -115,10 +149,10 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
             p = projection.view_position(cx, cy, z, (w_in, h_in))
             e = toward_eye(p, projection)
             has = count[live] > 0
-            best_c, best_w = occluder(stack[live, top[live]], p, e, settings)
+            best_c, best_w, _ = occluder(stack[live, top[live]], p, e, settings)
             while True:
                 below = (top[live] - 1) % cap
-                b_c, b_w = occluder(stack[live, below], p, e, settings)
+                b_c, b_w, _ = occluder(stack[live, below], p, e, settings)
                 pop = (count[live] > 1) & (b_c >= best_c) & (b_w >= best_w)
                 if not pop.any():
                     break
@@ -130,14 +164,51 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
             recv = (qx >= 0) & (qx < out_w) & (qy >= 0) & (qy < out_h)
             if recv.any():
                 r = np.nonzero(recv)[0]
-                tangent = receiver_tangent((x[r], y[r]), (cx[r], cy[r]), p[r], e[r], side, normals,
-                                           projection, (w_in, h_in))
-                dist = np.linalg.norm(stack[live[r], top[live[r]]] - p[r], axis=-1)
-                value = tangent + np.where(has[r], np.maximum(0.0, best_c[r] - tangent) * falloff(dist, settings), 0.0)
-                if sign > 0:
-                    records[index, qy[r], qx[r]] = value
+                lr = live[r]
+                if settings.estimator == "paper":
+                    a, b = np.ones(len(r)), np.zeros(len(r))
                 else:
-                    records[index, qy[r], qx[r]] = np.clip(records[index, qy[r], qx[r]] + value, 0.0, 2.0) * 0.5
+                    a, b = slice_normal((x[r], y[r]), (cx[r], cy[r]), p[r], e[r], side, normals, projection,
+                                        (w_in, h_in))
+                np_len = np.hypot(a, b)
+                tangent = np.full(len(r), FIXED_TANGENT) if settings.estimator == "paper" else -b / np_len
+                cosine = settings.estimator == "cosine"
+                if cosine:
+                    horizon = np.arccos(np.clip(tangent, -1.0, 1.0))
+                    gamma = horizon - np.pi / 2
+                    open_measure = slice_measure(horizon, gamma) - slice_measure(0.0, gamma)
+                else:
+                    horizon = tangent.copy()
+                occlusion = np.zeros(len(r))
+                walk = count[lr] if settings.occluders == "stack" else np.minimum(count[lr], 1)
+                entry = top[lr].copy()
+                for i in range(int(walk.max()) if len(walk) else 0):
+                    if i > 0:
+                        entry = (entry - 1) % cap
+                    c, _, dist = occluder(stack[lr, entry], p[r], e[r], settings)
+                    use = (i < walk) & (dist > 0)
+                    f = falloff(dist, settings)
+                    if cosine:
+                        theta = np.arccos(np.clip(c, -1.0, 1.0))
+                        rise = use & (theta < horizon)
+                        occlusion += np.where(rise, f * (slice_measure(horizon, gamma) - slice_measure(theta, gamma)), 0.0)
+                        horizon = np.where(rise, theta, horizon)
+                    else:
+                        rise = use & (c > horizon)
+                        occlusion += np.where(rise, f * (c - horizon), 0.0)
+                        horizon = np.where(rise, c, horizon)
+                if cosine:
+                    records[index, qy[r], qx[r], 0] += np_len * occlusion if sign < 0 else 0.0
+                    records[index, qy[r], qx[r], 1] += np_len * open_measure if sign < 0 else 0.0
+                    if sign > 0:
+                        records[index, qy[r], qx[r]] = np.stack([np_len * occlusion, np_len * open_measure], -1)
+                else:
+                    value = tangent + occlusion
+                    if sign > 0:
+                        records[index, qy[r], qx[r], 0] = value
+                    else:
+                        records[index, qy[r], qx[r], 0] = np.clip(records[index, qy[r], qx[r], 0] + value, 0.0, 2.0) * 0.5
+                    records[index, qy[r], qx[r], 1] = 1.0
             top[live] = (top[live] + 1) % cap
             stack[live, top[live]] = p
             count[live] = np.minimum(count[live] + 1, cap)
@@ -146,7 +217,7 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
 def _gather(orients, view_z, settings, records):
     h_in, w_in = view_z.shape
     g = settings.guard_band
-    out_h, out_w = records.shape[1:]
+    out_h, out_w = records.shape[1:3]
     s = settings.sample_spacing
     phase = g % s
     ty, tx = np.mgrid[g:g + out_h, g:g + out_w]
@@ -157,7 +228,7 @@ def _gather(orients, view_z, settings, records):
         uu, vv = (tx, ty) if o.axis == 0 else (ty, tx)
         spacing = o.spacing / FIX_ONE
         k0 = (uu - phase) // s
-        acc = np.zeros((out_h, out_w))
+        acc = np.zeros((out_h, out_w, 2))
         wsum = np.zeros((out_h, out_w))
         for dk in (0, 1):
             u = (k0 + dk) * s + phase
@@ -176,11 +247,12 @@ def _gather(orients, view_z, settings, records):
                     w_depth = 1.0 - np.abs(1.0 - tz / z) / settings.depth_tolerance
                 w = np.where(ok & (w_minor > 0) & ~np.isnan(tz) & (w_depth > 0), w_major * w_minor * w_depth, 0.0)
                 w = np.nan_to_num(w)
-                acc += w * records[i, cy - g, cx - g]
+                acc += w[..., None] * records[i, cy - g, cx - g]
                 wsum += w
         valid = wsum > 0
-        obscurance += np.where(valid, o.weight * acc / np.where(valid, wsum, 1.0), 0.0)
-        total += np.where(valid, o.weight, 0.0)
+        safe = np.where(valid, wsum, 1.0)
+        obscurance += np.where(valid, o.weight * acc[..., 0] / safe, 0.0)
+        total += np.where(valid, o.weight * acc[..., 1] / safe, 0.0)
     v = np.where(total > 0, 1.0 - obscurance / np.where(total > 0, total, 1.0), 1.0)
     v = np.where(np.isnan(z), 1.0, v)
     return np.clip(v, 0.0, 1.0)
@@ -195,8 +267,13 @@ def reference_obscurance(view_z: np.ndarray, projection, settings: Settings,
     g = settings.guard_band
     out_h, out_w = h_in - 2 * g, w_in - 2 * g
     orients = orientations(settings.directions, settings.line_spacing, settings.sample_spacing, (w_in, h_in), g)
-    records = np.zeros((len(orients), out_h, out_w))
-    nrm = None if normals is None else np.asarray(normals, dtype=np.float64)
+    records = np.zeros((len(orients), out_h, out_w, 2))
+    if settings.estimator == "paper":
+        nrm = None
+    elif normals is None:
+        nrm = reconstruct_normals(view_z, projection)
+    else:
+        nrm = np.asarray(normals, dtype=np.float64)
     for i, o in enumerate(orients):
         _sweep_orientation(o, i, view_z, projection, settings, nrm, records)
     return _gather(orients, view_z, settings, records)

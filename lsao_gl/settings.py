@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass
 
 FALLOFFS = ("inverse_square", "quadratic")
+ESTIMATORS = ("paper", "horizon", "cosine")
+OCCLUDER_MODES = ("largest", "stack")
 MAX_DIRECTIONS = 64
 
 
@@ -24,6 +26,15 @@ class Settings:
     guard_band: texels on each side by which the depth input is larger than the output; they
         warm up the occluder stacks but receive nothing.
     stack_capacity: occluders kept per line (a ring: on overflow the oldest is dropped). 2..64.
+    estimator: how a slice's horizons become obscurance. ``"paper"``: depth only, the paper's
+        fixed tangent (-0.85), normals ignored. ``"horizon"``: the receiver's tangent in the
+        slice, sin h - sin t (as HBAO). ``"cosine"``: the cosine-weighted slice integral with
+        the projected normal (as GTAO), exact per slice for its horizons. The last two use the
+        app's normals, or normals reconstructed from depth when none are given.
+    occluders: ``"largest"``: the top of each line's stack only (O(1), the paper);
+        ``"stack"``: every occluder on the stack that rises above the previous one covers the
+        directions between their horizons with its own falloff (piecewise first hit), at most
+        ``stack_capacity`` per receiver.
     depth_tolerance: relative view-depth difference |1 - z2 / z| beyond which two texels are
         taken as different surfaces: a sample between them is not interpolated, and a gather
         tap's weight falls linearly to 0 at it.
@@ -37,6 +48,8 @@ class Settings:
     guard_band: int = 0
     stack_capacity: int = 16
     depth_tolerance: float = 0.1
+    estimator: str = "horizon"
+    occluders: str = "stack"
 
     def __post_init__(self) -> None:
         _check_int("directions", self.directions, 2, MAX_DIRECTIONS)
@@ -50,6 +63,10 @@ class Settings:
         _check_int("guard_band", self.guard_band, 0, 4096)
         _check_int("stack_capacity", self.stack_capacity, 2, 64)
         _check_float("depth_tolerance", self.depth_tolerance, 0.0, 1.0, low_open=True)
+        if self.estimator not in ESTIMATORS:
+            raise ValueError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
+        if self.occluders not in OCCLUDER_MODES:
+            raise ValueError(f"occluders must be one of {OCCLUDER_MODES}, got {self.occluders!r}")
 
     @property
     def orientation_count(self) -> int:
@@ -72,10 +89,11 @@ class Settings:
 
 
 PRESETS = {
-    "low": dict(directions=8, line_spacing=2.0, sample_spacing=1),
-    "medium": dict(directions=12),
+    "low": dict(directions=8, line_spacing=2.0, occluders="largest"),
+    "medium": dict(directions=12, stack_capacity=8),
     "high": dict(directions=16),
     "ultra": dict(directions=32, stack_capacity=32),
+    "paper": dict(directions=16, estimator="paper", occluders="largest"),
 }
 
 

@@ -15,6 +15,11 @@ CASES = [
     dict(line_spacing=1.5, sample_spacing=3, directions=6),
     dict(stack_capacity=2),
     dict(directions=64, stack_capacity=64),
+    dict(estimator="paper", occluders="largest"),
+    dict(estimator="paper", occluders="stack"),
+    dict(estimator="horizon", occluders="largest"),
+    dict(estimator="cosine", occluders="largest"),
+    dict(estimator="cosine", occluders="stack", stack_capacity=8),
 ]
 
 
