@@ -1,4 +1,12 @@
 // Shared by every pass: projection, sky encoding, falloff, line layout.
+
+// Variant switches the host may leave out (an undefined macro in #if is an error on some drivers).
+#ifndef FALLOFF_QUADRATIC
+#define FALLOFF_QUADRATIC 0
+#endif
+#ifndef ESTIMATOR
+#define ESTIMATOR 0
+#endif
 //
 // Conventions
 //   view space: right-handed, camera at the origin looking down -z (OpenGL).
@@ -116,6 +124,17 @@ bool in_output(ivec2 texel) {
 }
 
 // Records are interleaved per pixel: the gather reads a pixel's orientations from one cache line.
+// The cosine estimator stores (occlusion, measure); the others only their obscurance (the
+// measure is 1), which halves the sweep's and the gather's memory traffic.
+#if ESTIMATOR == 2
+#define Record vec2
+Record make_record(float occlusion, float measure) { return vec2(occlusion, measure); }
+vec2 unpack_record(Record r) { return r; }
+#else
+#define Record float
+Record make_record(float occlusion, float measure) { return occlusion; }
+vec2 unpack_record(Record r) { return vec2(r, 1.0); }
+#endif
 int record_index(int orientation, ivec2 texel) {
     ivec2 q = texel - u_guard;
     return (q.y * u_output_size.x + q.x) * u_orientation_count + orientation;

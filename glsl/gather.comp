@@ -6,7 +6,7 @@
 layout(local_size_x = 64) in;   // one 8x8 tile per workgroup
 #include "common.glsl"
 
-layout(std430, binding = 0) readonly buffer Records { vec2 records[]; };
+layout(std430, binding = 0) readonly buffer Records { Record records[]; };
 layout(r32f, binding = 0) uniform writeonly image2D u_visibility;
 
 void main() {
@@ -50,7 +50,7 @@ void main() {
                 float w_depth = 1.0 - abs(1.0 - tz / z) / u_depth_tolerance;
                 if (w_depth <= 0.0) continue;
                 float w = w_major * w_minor * w_depth;
-                sum += w * records[record_index(i, tap)];
+                sum += w * unpack_record(records[record_index(i, tap)]);
                 weight += w;
             }
         }

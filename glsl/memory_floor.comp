@@ -5,7 +5,7 @@
 layout(local_size_x = 64) in;
 #include "common.glsl"
 
-layout(std430, binding = 0) buffer Records { vec2 records[]; };
+layout(std430, binding = 0) buffer Records { float records[]; };
 uniform int u_total_lines;
 
 void walk(Orientation o, int orientation, int line, ivec2 ks, int sign) {
@@ -16,7 +16,7 @@ void walk(Orientation o, int orientation, int line, ivec2 ks, int sign) {
         vec2 centre;
         float z = line_sample(o, line, u, texel, centre);
         if (is_sky(z) || !in_output(texel)) continue;
-        vec2 value = view_position(centre, z).xy;
+        float value = view_position(centre, z).x;
         int idx = record_index(orientation, texel);
         records[idx] = sign > 0 ? value : records[idx] + value;
     }

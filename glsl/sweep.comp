@@ -19,7 +19,7 @@ uniform int u_normals_unorm;   // 1: stored as n * 0.5 + 0.5
 #elif NORMALS == 2
 layout(std430, binding = 3) readonly buffer Normals { vec4 normals[]; };
 #endif
-layout(std430, binding = 0) buffer Records { vec2 records[]; };
+layout(std430, binding = 0) buffer Records { Record records[]; };
 uniform int u_total_lines;
 
 const float FIXED_TANGENT = -0.85;
@@ -158,8 +158,7 @@ void sweep(Orientation o, int orientation, int line, ivec2 ks, int sign) {
             records[idx] = sign > 0 ? record : records[idx] + record;
 #else
             float value = tangent + occlusion;                     // the paper's per-side value
-            records[idx] = sign > 0 ? vec2(value, 1.0)
-                                    : vec2(clamp(records[idx].x + value, 0.0, 2.0) * 0.5, 1.0);
+            records[idx] = sign > 0 ? value : clamp(records[idx] + value, 0.0, 2.0) * 0.5;
 #endif
         }
         // Push; a full ring overwrites its oldest entry (graceful overflow).

@@ -36,6 +36,10 @@ METHODS = {"LSAO": (LSAOPass, LSAO_GRID),
            "LSAO cosine stack": (LSAOPass, MODE_GRID(estimator="cosine", occluders="stack")),
            "HBAO": (HBAOPass, HBAO_GRID), "GTAO": (GTAOPass, GTAO_GRID)}
 HEADLINE = dict(directions=16)
+COLOURS = {"LSAO": "tab:red", "LSAO paper": "tab:orange", "LSAO horizon largest": "tab:pink",
+           "LSAO cosine stack": "tab:purple", "HBAO": "tab:blue", "GTAO": "tab:green"}
+LABELS = {"LSAO": "LSAO default (horizon, stack 16)", "LSAO paper": "LSAO paper (fixed tangent, largest)",
+          "LSAO horizon largest": "LSAO horizon, largest", "LSAO cosine stack": "LSAO cosine, stack 16"}
 IMAGE_SETTINGS = {"LSAO": dict(directions=16), "HBAO": dict(directions=8, steps=8), "GTAO": dict(slices=4, steps=8),
                   "LSAO paper": dict(directions=16, estimator="paper", occluders="largest")}
 REFERENCE_RAYS = dict(azimuths=32, elevations=16, steps=96)
@@ -256,7 +260,7 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
                 e_ss = errors(v, ss_ref, frame.mask)
                 e_rt = errors(v, rt_ref, frame.mask) if rt_ref is not None else None
                 results[method].append((settings, t_med, e_ss, e_rt))
-                if settings == IMAGE_SETTINGS[method]:
+                if settings == IMAGE_SETTINGS.get(method):
                     shown[method] = v
                 progress.update()
         frame.depth.release()
@@ -297,16 +301,17 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
                 pts = sorted((r[1], r[key]["mae"]) for r in entries if r[key] is not None)
                 if not pts:
                     continue
-                ax.plot(*zip(*pts), "o", alpha=0.35, label=None)
+                colour = COLOURS.get(method, "black")
+                ax.plot(*zip(*pts), "o", color=colour, alpha=0.3)
                 f = frontier(pts)
-                ax.plot(*zip(*f), "-o", label=method)
+                ax.plot(*zip(*f), "-o", color=colour, label=LABELS.get(method, method))
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel("time per frame (ms)")
             ax.set_ylabel("mean |V - V_ref|")
             ax.set_title(f"{name}: {title}")
             ax.grid(True, which="both", alpha=0.3)
-            ax.legend()
+            ax.legend(fontsize=7)
         fig.tight_layout()
         plot = images / f"accuracy_{name}.png"
         fig.savefig(plot, dpi=110)
@@ -350,6 +355,14 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
     return 0
 
 
+def rerun_scaling(out: Path, repeats: int = 5) -> None:
+    """Regenerate only the scaling section of an existing report."""
+    text = Path(out).read_text()
+    start = text.index("## Scaling with resolution")
+    end = text.index("## Radius sweep")
+    Path(out).write_text(text[:start] + "\n".join(_scaling(create_context(), repeats)) + "\n" + text[end:])
+
+
 def _scaling(ctx, repeats) -> list:
     """The paper's scaling table: LSAO K=16 against HBAO K=16 N=32 at four resolutions."""
     rows = []
@@ -359,14 +372,17 @@ def _scaling(ctx, repeats) -> list:
         cam.zoom(0.65)
         h = Harness(ctx, size, 0, max(2, repeats // 2))
         frame = h.frame(yard, cam)
+        _, t_p, _ = h.run(LSAOPass, frame, directions=16, estimator="paper", occluders="largest")
         _, t_l, _ = h.run(LSAOPass, frame, directions=16)
         _, t_h, _ = h.run(HBAOPass, frame, directions=16, steps=32)
         frame.depth.release()
         frame.normals.release()
-        rows.append([f"{size[0]}x{size[1]}", f"{t_l:.1f}", f"{t_h:.1f}", f"{t_h / t_l:.1f}x"])
+        rows.append([f"{size[0]}x{size[1]}", f"{t_p:.1f}", f"{t_h / t_p:.1f}x", f"{t_l:.1f}", f"{t_h / t_l:.1f}x",
+                     f"{t_h:.1f}"])
     return ["## Scaling with resolution (the paper's table redone)", "",
-            "Courtyard, no guard band. The paper (GTX 480): 7x, 9.5x, 17.7x, 26x.", "",
-            *_table(["resolution", "LSAO K=16 ms", "HBAO K=16 N=32 ms", "ratio"], rows), ""]
+            "Courtyard, no guard band. The paper (GTX 480): 7x, 9.5x, 17.7x, 26x for its estimator (our paper mode).", "",
+            *_table(["resolution", "LSAO paper K=16 ms", "HBAO / paper", "LSAO default K=16 ms", "HBAO / default",
+                     "HBAO K=16 N=32 ms"], rows), ""]
 
 
 def _radius_sweep(ctx, harness, scene_entry) -> list:

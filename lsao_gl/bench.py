@@ -22,6 +22,13 @@ RESOLUTIONS = [(640, 360), (1280, 720), (1920, 1080)]
 QUICK_RESOLUTIONS = [(160, 90), (320, 180)]
 RADII = [0.05, 0.15, 0.5, 1.5, 5.0]
 RADIUS = 0.5
+PAPER = dict(estimator="paper", occluders="largest")   # the paper's algorithm, as issue 2 specifies it
+KNOBS = [("paper, largest (the paper)", PAPER), ("horizon, largest", dict(estimator="horizon", occluders="largest")),
+         ("cosine, largest", dict(estimator="cosine", occluders="largest")),
+         ("horizon, stack 8", dict(stack_capacity=8)), ("horizon, stack 16 (default)", {}),
+         ("horizon, stack 32", dict(stack_capacity=32)), ("cosine, stack 16", dict(estimator="cosine")),
+         ("default, K = 8", dict(directions=8)), ("default, K = 32", dict(directions=32)),
+         ("default, line spacing 2", dict(line_spacing=2.0)), ("default, sample spacing 2", dict(sample_spacing=2))]
 
 
 def _machine(ctx) -> str:
@@ -82,12 +89,12 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
     bench = _Bench(ctx, repeats)
     resolutions = QUICK_RESOLUTIONS if quick else RESOLUTIONS
     mid = resolutions[-2]
-    steps = len(resolutions) + len(RADII) + 2
+    steps = len(resolutions) + len(RADII) + 2 + len(KNOBS)
     progress = tqdm(total=steps, desc="lsao bench", unit="case", leave=False)
 
     res_rows, floor_rows, per_px = [], [], []
     for size in resolutions:
-        t = bench.measure(size, memory_floor=True, radius=RADIUS)
+        t = bench.measure(size, memory_floor=True, radius=RADIUS, **PAPER)
         px = size[0] * size[1]
         per_px.append(t["total"][0] * 1e6 / px)
         res_rows.append([f"{size[0]}x{size[1]}", _ms(t["linearize"]), _ms(t["sweep"]), _ms(t["gather"]),
@@ -98,7 +105,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
 
     radius_rows, radius_sweeps, radius_totals = [], [], []
     for r in RADII:
-        t = bench.measure(mid, radius=r)
+        t = bench.measure(mid, radius=r, **PAPER)
         radius_sweeps.append(t["sweep"][1])   # min: robust to a busy machine
         radius_totals.append(t["total"][1])
         radius_rows.append([r, _ms(t["sweep"]), _ms(t["gather"]), _ms(t["total"])])
@@ -107,10 +114,15 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
     frame = bench.frame(mid)
     half = frame.depth.copy()
     half[mid[1] // 2:] = 1.0      # top half (GL rows) is sky
-    full_t = bench.measure(mid, radius=RADIUS)
+    full_t = bench.measure(mid, radius=RADIUS, **PAPER)
     progress.update()
-    half_t = bench.measure(mid, depth=half, radius=RADIUS)
+    half_t = bench.measure(mid, depth=half, radius=RADIUS, **PAPER)
     progress.update()
+    knob_size = resolutions[0]
+    knob_rows = []
+    for label, settings in KNOBS:
+        t = bench.measure(knob_size, radius=RADIUS, **settings)
+        knob_rows.append([label, _ms(t["sweep"]), _ms(t["gather"]), _ms(t.get("normals", (0.0, 0.0))), _ms(t["total"])])
     progress.close()
 
     spread = (max(radius_sweeps) - min(radius_sweeps)) / statistics.median(radius_sweeps)
@@ -121,7 +133,9 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         f"Machine: {_machine(ctx)}.",
         f"Timer: {bench.timer} ({'timer queries' if bench.timer == 'gpu' else 'perf_counter around dispatch + glFinish; llvmpipe runs compute synchronously'}).",
         f"Scene: the built-in analytic demo (floor, wall, box, sphere, pillar), K = 16, radius {RADIUS} unless stated, "
-        f"line and sample spacing 1, stack capacity 16, depth only. Median (min) of {repeats} runs after one warm-up, ms.",
+        f"line and sample spacing 1, depth only. The first four sections time the paper's algorithm (estimator "
+        f"`paper`, occluders `largest`); the last prices each knob. Median (min) of {repeats} runs after one "
+        f"warm-up, ms.",
         "",
         "## Stages by resolution",
         "",
@@ -152,6 +166,14 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
                  ["half sky", _ms(half_t["linearize"]), _ms(half_t["sweep"]), _ms(half_t["gather"]), _ms(half_t["total"])]]),
         "",
         f"Half sky / no sky: {half_t['total'][0] / full_t['total'][0]:.2f} of the time.",
+        "",
+        f"## The price of each knob ({knob_size[0]}x{knob_size[1]}, depth only: normals reconstructed where used)",
+        "",
+        *_table(["estimator, occluders / knob", "sweep", "gather", "normals", "total"], knob_rows),
+        "",
+        "Walking the stack costs one occluder evaluation per entry per receiver; on planes the entries pile up to "
+        "the capacity (each nearer coplanar point weighs more, so none is popped), which is what the stack "
+        "capacity buys accuracy with (docs/accuracy.md).",
         "",
     ]
     text = "\n".join(lines)

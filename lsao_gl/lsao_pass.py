@@ -45,7 +45,8 @@ class LSAOPass(ComputePass):
         self.orientations = layout.orientations(s.directions, s.line_spacing, s.sample_spacing, self.input_size,
                                                 s.guard_band)
         self.total_lines = layout.total_lines(self.orientations)
-        self._records = self.ctx.buffer(reserve=8 * len(self.orientations) * w * h)   # vec2 per record
+        width = 8 if s.estimator == "cosine" else 4     # (occlusion, measure) or obscurance alone
+        self._records = self.ctx.buffer(reserve=width * len(self.orientations) * w * h)
         self._orient_buffer = self.ctx.buffer(layout.pack(self.orientations))
         self._objects += [self._records, self._orient_buffer]
         self._normals_from_depth = None      # allocated on the first run that needs it
@@ -53,7 +54,7 @@ class LSAOPass(ComputePass):
     def update(self, **overrides) -> None:
         """Change settings; size-dependent resources are rebuilt only when needed."""
         new = self.settings.replace(**overrides)
-        layout_keys = ("directions", "line_spacing", "sample_spacing", "guard_band")
+        layout_keys = ("directions", "line_spacing", "sample_spacing", "guard_band", "estimator")
         rebuild = any(getattr(new, k) != getattr(self.settings, k) for k in layout_keys)
         self.settings = new
         self.guard_band = new.guard_band
@@ -68,7 +69,8 @@ class LSAOPass(ComputePass):
                     u_depth_tolerance=s.depth_tolerance)
 
     def _defines(self) -> dict:
-        return dict(FALLOFF_QUADRATIC=int(self.settings.falloff == "quadratic"))
+        return dict(FALLOFF_QUADRATIC=int(self.settings.falloff == "quadratic"),
+                    ESTIMATOR=("paper", "horizon", "cosine").index(self.settings.estimator))
 
     def _normal_source(self, normals) -> int:
         """0: none (the paper's estimator), 1: the app's texture, 2: reconstructed from depth."""
@@ -90,7 +92,6 @@ class LSAOPass(ComputePass):
             self._stage("normals", rebuild, ((iw + 7) // 8, (ih + 7) // 8))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         sweep = self.shaders.compute("sweep.comp", NORMALS=source, STACK_CAPACITY=s.stack_capacity,
-                                     ESTIMATOR=("paper", "horizon", "cosine").index(s.estimator),
                                      OCCLUDERS=int(s.occluders == "stack"), **self._defines())
         self._set(sweep, values)
         if source == 1:
@@ -108,7 +109,7 @@ class LSAOPass(ComputePass):
         """Benchmark kernel: the sweep's reads and writes without its stack logic. Reads the
         view z of the previous :meth:`run`."""
         from .projection import Projection
-        program = self.shaders.compute("memory_floor.comp")
+        program = self.shaders.compute("memory_floor.comp", ESTIMATOR=0)
         self._set(program, self.uniforms(Projection(projection)))
         self._view_z.bind_to_storage_buffer(2)
         self._records.bind_to_storage_buffer(0)

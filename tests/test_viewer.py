@@ -20,8 +20,9 @@ def test_viewer_smoke(tmp_path):
     assert run.returncode == 0 and lines, run.stdout[-2000:] + run.stderr[-4000:]
     facts = json.loads(lines[0][6:])
     assert facts["first_frame"] == 1
-    assert facts["after_keys"] == 14                          # one frame per change, no more
-    assert facts["settings"] == [24, "quadratic", "lit_no_ao"]
+    assert facts["after_keys"] == 17                          # one frame per change, no more
+    assert facts["settings"] == [24, "quadratic", "lit_no_ao", "cosine", "largest", 32]
+    assert "radius" in facts["bad_setting"][0] and facts["bad_setting"][1]
     assert facts["resized"] == [400, 260]
     assert all(os.path.getsize(p) > 0 for p in facts["screenshots"])
     assert facts["bad_open"] is False and "bad.obj" in facts["message"]

@@ -16,11 +16,15 @@ v.frame()
 facts["first_frame"] = v.frames_drawn
 press = lambda key: v._on_key(v.window, key, 0, glfw.PRESS, 0)
 for key in (glfw.KEY_3, glfw.KEY_RIGHT_BRACKET, glfw.KEY_EQUAL, glfw.KEY_F, glfw.KEY_N, glfw.KEY_P, glfw.KEY_G,
-            glfw.KEY_6, glfw.KEY_TAB, glfw.KEY_W, glfw.KEY_TAB, glfw.KEY_1, glfw.KEY_A):
+            glfw.KEY_6, glfw.KEY_TAB, glfw.KEY_W, glfw.KEY_TAB, glfw.KEY_1, glfw.KEY_A, glfw.KEY_M, glfw.KEY_O,
+            glfw.KEY_PERIOD):
     press(key)
     v.frame()
 facts["after_keys"] = v.frames_drawn
-facts["settings"] = [v.renderer.settings.directions, v.renderer.settings.falloff, v.mode]
+facts["settings"] = [v.renderer.settings.directions, v.renderer.settings.falloff, v.mode,
+                     v.renderer.settings.estimator, v.renderer.settings.occluders, v.renderer.settings.stack_capacity]
+v.set(radius=-1.0)                # out of range: a message, settings unchanged
+facts["bad_setting"] = [v.message, v.renderer.settings.radius > 0]
 v._on_button(v.window, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
 v._on_cursor(v.window, 40.0, 10.0)
 v._on_button(v.window, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)

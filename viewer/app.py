@@ -24,6 +24,7 @@ DIRECTIONS = (4, 8, 12, 16, 24, 32, 48, 64)
 HELP = [
     "1-6 display mode (lit, lit without AO, AO, depth, normals, split)   A  AO on/off",
     "[ ]  directions   - =  radius   F  falloff   N  normals   G  guard band   P  perspective/ortho",
+    "M  estimator (paper, horizon, cosine)   O  occluders (largest, stack)   , .  stack capacity",
     "Tab  orbit/fly (fly: W A S D Q E)   R  reset camera   C  screenshot (PNG + EXR)   H  help   Esc  quit",
 ]
 
@@ -133,7 +134,8 @@ class Viewer:
         s, r = self.renderer.settings, self.renderer
         lines = [f"{self.scene_name}   mode {self.mode}   {'ortho' if self.camera.orthographic else 'perspective'}"
                  f"   {'fly' if self.fly else 'orbit'}",
-                 f"K {s.directions}   radius {s.radius:.3g}   {s.falloff}   normals {'on' if r.use_normals else 'off'}"
+                 f"K {s.directions}   radius {s.radius:.3g}   {s.falloff}   {s.estimator}/{s.occluders} "
+                 f"(capacity {s.stack_capacity})   normals {'G-buffer' if r.use_normals else 'from depth'}"
                  f"   guard band {s.guard_band}",
                  "ms (" + ("GPU timer queries" if r.timer == "gpu" else "CPU clock, software GL") + "): "
                  + "  ".join(f"{k} {v:.1f}" for k, v in r.timings.items())]
@@ -201,6 +203,14 @@ class Viewer:
             self.set(directions=DIRECTIONS[i])
         elif key in (glfw.KEY_MINUS, glfw.KEY_EQUAL):
             self.set(radius=s.radius * (1.25 if key == glfw.KEY_EQUAL else 0.8))
+        elif key == glfw.KEY_M:
+            order = ("paper", "horizon", "cosine")
+            self.set(estimator=order[(order.index(s.estimator) + 1) % 3])
+        elif key == glfw.KEY_O:
+            self.set(occluders="largest" if s.occluders == "stack" else "stack")
+        elif key in (glfw.KEY_COMMA, glfw.KEY_PERIOD):
+            self.set(stack_capacity=max(2, min(64, s.stack_capacity * (2 if key == glfw.KEY_PERIOD else 1) //
+                                               (1 if key == glfw.KEY_PERIOD else 2))))
         elif key == glfw.KEY_F:
             self.set(falloff="quadratic" if s.falloff == "inverse_square" else "inverse_square")
         elif key == glfw.KEY_N:
