@@ -2,6 +2,7 @@
 uniforms, the visibility texture out, and explicit lifetimes."""
 from __future__ import annotations
 
+import abc
 import math
 import time
 
@@ -36,7 +37,7 @@ def coprime_stride(n: int) -> int:
     return stride
 
 
-class ComputePass:
+class ComputePass(abc.ABC):
     """Base of the AO passes. Subclasses allocate in :meth:`_build`, free in :meth:`_free`,
     and compute in :meth:`_compute` after the depth has been linearized."""
 
@@ -215,8 +216,9 @@ class ComputePass:
     def _check_extra(self, normals) -> None:
         """Subclass hook for further input checks (before any GL call)."""
 
+    @abc.abstractmethod
     def _compute(self, values: dict, normals) -> None:
-        raise NotImplementedError   # abstract: every subclass implements it
+        """Dispatch the method's own stages; the view z buffer is bound at 2."""
 
     def _bind_normals(self, program, normals) -> None:
         self._sampler.use(1)

@@ -148,7 +148,6 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
                 continue
             p = projection.view_position(cx, cy, z, (w_in, h_in))
             e = toward_eye(p, projection)
-            has = count[live] > 0
             best_c, best_w, _ = occluder(stack[live, top[live]], p, e, settings)
             while True:
                 below = (top[live] - 1) % cap

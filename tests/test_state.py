@@ -2,7 +2,6 @@
 import ctypes
 
 import moderngl
-import numpy as np
 import pytest
 
 import lsao_gl

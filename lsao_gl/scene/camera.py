@@ -42,14 +42,8 @@ class Camera:
         return np.asarray(self.target, np.float64) - self.forward() * self.distance
 
     def view(self) -> np.ndarray:
-        f = self.forward()
-        s = np.cross(f, (0.0, 1.0, 0.0))
-        s = s / np.linalg.norm(s) if np.linalg.norm(s) > 1e-9 else np.array([1.0, 0.0, 0.0])
-        u = np.cross(s, f)
-        m = np.eye(4)
-        m[0, :3], m[1, :3], m[2, :3] = s, u, -f
-        m[:3, 3] = -m[:3, :3] @ self.eye
-        return m
+        from ..analytic import look_at
+        return look_at(self.eye, self.eye + self.forward())
 
     def clip_range(self) -> tuple:
         """(near, far): tight around the scene bounds, for depth precision."""
