@@ -59,7 +59,6 @@ class Renderer:
         self.profile = False
         self.timings: dict = {}
         self.last_stages: Stages | None = None
-        self._vao = ctx.vertex_array(self.shaders.program("fullscreen.vert", "composite.frag", MODE=0), [])
         self._composite_vaos: dict = {}
         self._build()
 
@@ -188,7 +187,6 @@ class Renderer:
             obj.release()
         for vao in self._composite_vaos.values():
             vao.release()
-        self._vao.release()
         self.buffers.release()
         self.shaders.release()
 
