@@ -205,7 +205,10 @@ def _label(settings) -> str:
 
 
 def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = False) -> int:
-    import matplotlib
+    try:
+        import matplotlib
+    except ImportError:
+        raise RuntimeError("lsao bench accuracy needs matplotlib: pip install 'lsao_gl[bench]'") from None
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

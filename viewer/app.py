@@ -33,7 +33,10 @@ class Viewer:
     """The window, its camera and renderer. ``frames_drawn`` counts frames actually drawn."""
 
     def __init__(self, scene_path=None, size=(1280, 720), visible: bool = True, screenshot_dir: Path = Path(".")) -> None:
-        import glfw
+        try:
+            import glfw
+        except ImportError:
+            raise RuntimeError("lsao-view needs glfw: pip install 'lsao_gl[viewer]'") from None
 
         self.glfw = glfw
         if not glfw.init():
