@@ -240,6 +240,7 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
              "field of infinite thickness) and " + ("embree rays against the real triangles (256 per pixel)."
                                                    if has_embree else "no ray-traced reference (embreex is not installed)."),
              "Errors: |V - V_ref| over non-sky pixels: mean (MAE), RMSE, 99th percentile. Seeds fixed.", ""]
+    header_end = len(lines)      # the headline table goes here once every scene is measured
     headline_rows = []
     total_steps = len(scene_list) * (2 + sum(len(g) for _, g in grids.values()))
     progress = tqdm(total=total_steps, desc="accuracy", unit="run")
@@ -347,7 +348,7 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
             "Interpolated (log-log) on each method's error-vs-time frontier (error vs the screen-space reference).", ""]
     head += _table(["scene", "LSAO K=16 MAE", "LSAO ms", "paper mode K=16 MAE (ms)", "HBAO needs", "GTAO needs"],
                    headline_rows) + [""]
-    lines[7:7] = head
+    lines[header_end:header_end] = head
 
     if not quick:
         lines += _scaling(ctx, repeats) + _radius_sweep(ctx, harness, scene_list[0])

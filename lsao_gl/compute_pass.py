@@ -37,6 +37,29 @@ def coprime_stride(n: int) -> int:
     return stride
 
 
+def timer_kind(ctx: moderngl.Context) -> str:
+    """``"gpu"`` (timer queries) or ``"cpu"`` (perf_counter around the work + finish): on
+    software renderers queries mean nothing, compute running synchronously in the dispatch."""
+    renderer = ctx.info.get("GL_RENDERER", "").lower()
+    return "cpu" if any(w in renderer for w in ("llvmpipe", "softpipe", "swiftshader")) else "gpu"
+
+
+def timed(ctx: moderngl.Context, timings: dict, name: str, fn):
+    """Run ``fn()``, storing its milliseconds in ``timings[name]``; returns fn's result."""
+    if timer_kind(ctx) == "gpu":
+        query = ctx.query(time=True)
+        with query:
+            result = fn()
+        timings[name] = query.elapsed / 1e6
+        return result
+    ctx.finish()
+    start = time.perf_counter()
+    result = fn()
+    ctx.finish()
+    timings[name] = (time.perf_counter() - start) * 1e3
+    return result
+
+
 class ComputePass(abc.ABC):
     """Base of the AO passes. Subclasses allocate in :meth:`_build`, free in :meth:`_free`,
     and compute in :meth:`_compute` after the depth has been linearized."""
@@ -157,29 +180,16 @@ class ComputePass(abc.ABC):
 
     @property
     def timer(self) -> str:
-        """How :attr:`timings` are measured: ``"gpu"`` (timer queries) or ``"cpu"``
-        (perf_counter around dispatch + finish, on software renderers where queries mean
-        nothing because compute runs synchronously inside the dispatch)."""
-        renderer = self.ctx.info.get("GL_RENDERER", "").lower()
-        return "cpu" if any(w in renderer for w in ("llvmpipe", "softpipe", "swiftshader")) else "gpu"
+        """How :attr:`timings` are measured: see :func:`timer_kind`."""
+        return timer_kind(self.ctx)
 
     def _stage(self, name: str, program, groups) -> None:
         if "u_group_stride" in program:
             program["u_group_stride"].value = coprime_stride(groups[0])
-        if not self.profile:
+        if self.profile:
+            timed(self.ctx, self.timings, name, lambda: program.run(*groups))
+        else:
             program.run(*groups)
-            return
-        if self.timer == "gpu":
-            query = self.ctx.query(time=True)
-            with query:
-                program.run(*groups)
-            self.timings[name] = query.elapsed / 1e6
-            return
-        self.ctx.finish()
-        start = time.perf_counter()
-        program.run(*groups)
-        self.ctx.finish()
-        self.timings[name] = (time.perf_counter() - start) * 1e3
 
     def run(self, depth: moderngl.Texture, projection, normals: moderngl.Texture | None = None, *,
             linear_depth: bool | None = None) -> moderngl.Texture:

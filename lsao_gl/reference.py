@@ -196,11 +196,9 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
                         rise = use & (c > horizon)
                         occlusion += np.where(rise, f * (c - horizon), 0.0)
                         horizon = np.where(rise, c, horizon)
-                if cosine:
-                    records[index, qy[r], qx[r], 0] += np_len * occlusion if sign < 0 else 0.0
-                    records[index, qy[r], qx[r], 1] += np_len * open_measure if sign < 0 else 0.0
-                    if sign > 0:
-                        records[index, qy[r], qx[r]] = np.stack([np_len * occlusion, np_len * open_measure], -1)
+                if cosine:   # (occlusion, measure); the backward sweep adds its side
+                    record = np.stack([np_len * occlusion, np_len * open_measure], -1)
+                    records[index, qy[r], qx[r]] = record if sign > 0 else records[index, qy[r], qx[r]] + record
                 else:
                     value = tangent + occlusion
                     if sign > 0:

@@ -7,12 +7,12 @@ with it).
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import moderngl
 import numpy as np
 
+from .compute_pass import timed
 from .gbuffer import GBuffer, SceneBuffers
 from .glstate import kept_framebuffer
 from .lsao_pass import LSAOPass
@@ -60,6 +60,8 @@ class Renderer:
         self.timings: dict = {}
         self.last_stages: Stages | None = None
         self._composite_vaos: dict = {}
+        self._target_objects: tuple = ()      # the renderer's own colour target, made on first use
+        self._target_size = None
         self._build()
 
     def _build(self) -> None:
@@ -102,20 +104,7 @@ class Renderer:
         old.release()
 
     def _timed(self, name, fn):
-        if not self.profile:
-            return fn()
-        if self.timer == "gpu":
-            query = self.ctx.query(time=True)
-            with query:
-                result = fn()
-            self.timings[name] = query.elapsed / 1e6
-            return result
-        self.ctx.finish()
-        start = time.perf_counter()
-        result = fn()
-        self.ctx.finish()
-        self.timings[name] = (time.perf_counter() - start) * 1e3
-        return result
+        return timed(self.ctx, self.timings, name, fn) if self.profile else fn()
 
     def render(self, camera, mode: str = "lit", target: moderngl.Framebuffer | None = None,
                viewport: tuple | None = None) -> None:
@@ -141,8 +130,8 @@ class Renderer:
             self.timings["total"] = sum(v for k, v in self.timings.items())
 
     def _own_target(self) -> moderngl.Framebuffer:
-        if getattr(self, "_target_size", None) != self.size:
-            for obj in getattr(self, "_target_objects", ()):
+        if self._target_size != self.size:
+            for obj in self._target_objects:
                 obj.release()
             self._colour = self.ctx.texture(self.size, 4, dtype="f1")
             self._target = self.ctx.framebuffer([self._colour])
@@ -183,7 +172,7 @@ class Renderer:
 
     def release(self) -> None:
         self._free()
-        for obj in getattr(self, "_target_objects", ()):
+        for obj in self._target_objects:
             obj.release()
         for vao in self._composite_vaos.values():
             vao.release()

@@ -6,7 +6,7 @@ import trimesh
 import lsao_gl
 from lsao_gl.gbuffer import GBuffer, SceneBuffers
 from lsao_gl.projection import Projection, perspective
-from lsao_gl.renderer import MODES, Renderer, stages_for
+from lsao_gl.renderer import MODES, Renderer, Stages, stages_for
 from lsao_gl.scene import Camera, courtyard
 from lsao_gl.scene.mesh import Scene
 
@@ -77,7 +77,7 @@ def test_each_mode_runs_only_its_stages(ctx, mode):
         assert image.shape == (SIZE[1], SIZE[0], 3) and image.std() > 1
         r.release()
     assert stages_for("lit_no_ao", True).ao is False
-    assert stages_for("ao", False) == stages_for("ao", False).__class__(ao=True, normals=False, albedo=False)
+    assert stages_for("ao", False) == Stages(ao=True, normals=False, albedo=False)
 
 
 def test_ao_of_the_renderer_matches_the_numpy_path(ctx):

@@ -211,9 +211,10 @@ class Viewer:
             self.set(estimator=order[(order.index(s.estimator) + 1) % 3])
         elif key == glfw.KEY_O:
             self.set(occluders="largest" if s.occluders == "stack" else "stack")
-        elif key in (glfw.KEY_COMMA, glfw.KEY_PERIOD):
-            self.set(stack_capacity=max(2, min(64, s.stack_capacity * (2 if key == glfw.KEY_PERIOD else 1) //
-                                               (1 if key == glfw.KEY_PERIOD else 2))))
+        elif key == glfw.KEY_PERIOD:
+            self.set(stack_capacity=min(64, s.stack_capacity * 2))
+        elif key == glfw.KEY_COMMA:
+            self.set(stack_capacity=max(2, s.stack_capacity // 2))
         elif key == glfw.KEY_F:
             self.set(falloff="quadratic" if s.falloff == "inverse_square" else "inverse_square")
         elif key == glfw.KEY_N:
