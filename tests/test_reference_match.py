@@ -38,10 +38,11 @@ def test_shader_matches_reference(ctx, demo_frame, settings, use_normals):
     gpu, ref = _compare(demo_frame, ctx, use_normals, **settings)
     assert gpu.shape == ref.shape
     diff = np.abs(gpu - ref)
-    # float32 vs float64: measured max 5e-7 on the default case. A flipped stack decision
-    # (a near-tie in float32) may change a few pixels more; bound their share and size.
+    # float32 vs float64: measured max 8e-5 over every case here (cosine's acos is the largest
+    # term). A flipped stack decision (a float32 near-tie) could move a rare pixel more: bound
+    # their share, and the size at ~12x the measured worst.
     assert np.mean(diff > 1e-4) < 0.002
-    assert diff.max() < 0.05
+    assert diff.max() < 1e-3
     assert ref.min() < 0.9   # the scene is non-trivial: something is occluded
 
 
