@@ -5,9 +5,14 @@
 //            1 horizon : the receiver's tangent in the slice (sin h - sin t, as HBAO)
 //            2 cosine  : the cosine-weighted slice integral with the projected normal (GTAO's),
 //                        exact per slice for a given set of horizons
-// OCCLUDERS  0 largest : the top of the stack only (O(1), the paper)
-//            1 stack   : walk the stack, each occluder that rises above the previous one
-//                        covering the directions between the two horizons (piecewise first hit)
+// OCCLUDERS  0 largest : the paper's stack: pop what the entry below dominates, use the top
+//                        only (O(1))
+//            1 stack   : the stack is the polyline of the line's surface behind the receiver,
+//                        nothing popped; straight runs are one piece, so a plane costs one
+//                        entry. Walk it: each vertex that rises above the horizon so far covers
+//                        the directions between the two, each weighted by the falloff at its
+//                        own hit on the piece leading to the vertex (a depth discontinuity
+//                        breaks the polyline: there the vertex's own distance is used)
 // NORMALS    0 none, 1 the app's normal texture, 2 reconstructed from depth (normals.comp)
 #version 430
 layout(local_size_x = 64) in;
@@ -23,15 +28,17 @@ layout(std430, binding = 0) buffer Records { Record records[]; };
 uniform int u_total_lines;
 
 const float FIXED_TANGENT = -0.85;
-const float HALF_PI = 1.57079632679490;
-// The pop criterion's tangent never depends on the receiver's normal: with a weight that is
-// zero for coplanar points, collinear points would pop each other while sweeping a wall and
-// the wall points later floor receivers need would be gone.
+// The paper's pop criterion, without the receiver's normal: with a weight that is zero for
+// coplanar points, collinear points would pop each other while sweeping a wall and the wall
+// points later floor receivers need would be gone.
 #if ESTIMATOR == 0
 const float POP_TANGENT = FIXED_TANGENT;   // the paper's rule
 #else
 const float POP_TANGENT = -1.0;            // (cos to eye + 1) * F
 #endif
+// Consecutive steps whose directions differ by less than this sine continue one straight piece.
+const float STRAIGHT_SINE = 0.1;
+const float GAUSS_NODE = 0.5773502691896258;   // two-point Gauss-Legendre on [-1, 1]
 
 struct Occluder { float elevation; float weight; float dist; };
 
@@ -55,23 +62,60 @@ vec3 receiver_normal(ivec2 texel) {
 #endif
 }
 
-// The receiver's slice frame on the side the occluders come from: (a, b) = the normal's
-// components along the view vector and along the side direction.
-vec2 slice_normal(ivec2 texel, vec2 centre, vec3 p, vec3 e, vec2 side) {
-    vec3 n = receiver_normal(texel);
+// The unit vector in the slice, perpendicular to e, toward the side the occluders come from.
+vec3 slice_side(vec2 centre, vec3 p, vec3 e, vec2 side) {
     vec3 q = view_position(centre + side, p.z) - p;
     vec3 d = q - e * dot(q, e);
-    float dl = length(d), nl = length(n);
-    if (!(dl > 0.0) || !(nl > 0.0)) return vec2(1.0, 0.0);
-    return vec2(max(dot(n, e) / nl, 1.0e-3), dot(n, d / dl) / nl);   // a normal facing away is edge-on
+    float dl = length(d);
+    return dl > 0.0 ? d / dl : vec3(0.0);
 }
 
-// Antiderivative of cos(theta - gamma) sin(theta): the cosine-weighted slice measure.
-float slice_measure(float theta, float gamma) {
-    return -0.25 * cos(2.0 * theta - gamma) + 0.5 * theta * sin(gamma);
+// The receiver's normal in the slice frame: (a, b) = its components along e and along w.
+vec2 slice_normal(ivec2 texel, vec3 e, vec3 w) {
+    vec3 n = receiver_normal(texel);
+    float nl = length(n);
+    if (!(nl > 0.0) || w == vec3(0.0)) return vec2(1.0, 0.0);
+    return vec2(max(dot(n, e) / nl, 1.0e-3), dot(n, w) / nl);   // a normal facing away is edge-on
 }
 
-vec3 stack[STACK_CAPACITY];
+// Directions in the slice are cosines c to e, on the occluders' side. The measure of lo..hi:
+// d c (ESTIMATOR 0/1); cos(theta - gamma) d c for the cosine-weighted slice (ESTIMATOR 2),
+// with (cos gamma, sin gamma) = the projected normal's frame `cg`.
+float density(float c, vec2 cg) {
+#if ESTIMATOR == 2
+    return c * cg.x + sqrt(max(0.0, 1.0 - c * c)) * cg.y;
+#else
+    return 1.0;
+#endif
+}
+
+// Antiderivative over the cosine of the measure above (exact; for the open slice and vertices).
+float measure_to(float c, vec2 cg) {
+#if ESTIMATOR == 2
+    float s = sqrt(max(0.0, 1.0 - c * c));
+    return 0.5 * cg.x * c * c + 0.5 * cg.y * (c * s - acos(clamp(c, -1.0, 1.0)));
+#else
+    return c;
+#endif
+}
+
+// Falloff-weighted measure of the directions lo..hi toward the straight piece from a to b,
+// both in slice coordinates (along w, along e) relative to the receiver: each direction's hit
+// distance is exact; two-point Gauss over the directions.
+float piece_occlusion(vec2 a, vec2 b, float lo, float hi, vec2 cg) {
+    vec2 m = b - a;
+    float area = a.x * m.y - a.y * m.x;              // hit t = area / cross(direction, m)
+    float half_width = 0.5 * (hi - lo), mid = 0.5 * (hi + lo);
+    vec2 c = vec2(mid - half_width * GAUSS_NODE, mid + half_width * GAUSS_NODE);
+    vec2 cross_dir = sqrt(max(vec2(0.0), 1.0 - c * c)) * m.y - c * m.x;
+    vec2 t = min(abs(area / cross_dir), vec2(1.0e18));   // parallel: inf, capped
+    return (falloff(t.x) * density(c.x, cg) + falloff(t.y) * density(c.y, cg)) * half_width;
+}
+
+bool same_surface(float z, float z2) { return abs(1.0 - z2 / z) < u_depth_tolerance; }
+
+// xyz: view position; w = 1 where the entry continues the surface of the entry below it.
+vec4 stack[STACK_CAPACITY];
 
 // One direction over the line; sign = +1 forward (k increasing), -1 backward.
 void sweep(Orientation o, int orientation, int line, ivec2 ks, int sign) {
@@ -95,35 +139,33 @@ void sweep(Orientation o, int orientation, int line, ivec2 ks, int sign) {
         z = line_sample(o, line, u, texel, centre);
         vec3 p = view_position(centre, z);
         vec3 e = toward_eye(p);
-        // Stack maintenance: pop the top while the entry below dominates it for this receiver.
         Occluder best = Occluder(-1.0, 0.0, 0.0);
-        if (count > 0) {
-            best = occluder(stack[top], p, e);
-            while (count > 1) {
-                int below = (top + STACK_CAPACITY - 1) % STACK_CAPACITY;
-                Occluder b = occluder(stack[below], p, e);
-                if (!(b.elevation >= best.elevation && b.weight >= best.weight)) break;
-                top = below;
-                --count;
-                best = b;
-            }
+        if (count > 0) best = occluder(stack[top].xyz, p, e);
+#if OCCLUDERS == 0
+        // The paper's maintenance: pop the top while the entry below dominates it here.
+        while (count > 1) {
+            int below = (top + STACK_CAPACITY - 1) % STACK_CAPACITY;
+            Occluder b = occluder(stack[below].xyz, p, e);
+            if (!(b.elevation >= best.elevation && b.weight >= best.weight)) break;
+            top = below;
+            --count;
+            best = b;
         }
+#endif
         if (in_output(texel)) {
+#if ESTIMATOR != 0 || OCCLUDERS == 1
+            vec3 w = slice_side(centre, p, e, side);
+#endif
 #if ESTIMATOR == 0
-            vec2 ab = vec2(1.0, 0.0);
-            float tangent = FIXED_TANGENT;
+            float np_len = 1.0, tangent = FIXED_TANGENT;
 #else
-            vec2 ab = slice_normal(texel, centre, p, e, side);
+            vec2 ab = slice_normal(texel, e, w);
             float np_len = length(ab);
             float tangent = -ab.y / np_len;
 #endif
-#if ESTIMATOR == 2
-            float horizon = acos(clamp(tangent, -1.0, 1.0));   // angle from e; larger = lower
-            float gamma = horizon - HALF_PI;
-            float open_measure = slice_measure(horizon, gamma) - slice_measure(0.0, gamma);
-#else
-            float horizon = tangent;                            // elevation cosine
-#endif
+            // The projected normal lies at the tangent's angle minus 90 degrees.
+            vec2 cg = vec2(sqrt(max(0.0, 1.0 - tangent * tangent)), -tangent);
+            float horizon = tangent;       // cosine of the highest direction blocked so far
             float occlusion = 0.0;
 #if OCCLUDERS == 1
             int walk = count;
@@ -132,38 +174,55 @@ void sweep(Orientation o, int orientation, int line, ivec2 ks, int sign) {
 #endif
             int entry = top;
             Occluder occ = best;
+            vec4 vertex = stack[top];   // one private-array read per step: they are costly
+            bool linked = vertex.w > 0.5;   // the piece from this vertex to the one below
+            vec2 at, newer;                 // slice coordinates of this vertex and the one above
             for (int i = 0; i < walk; ++i) {
+                bool piece = i > 0 && linked;
                 if (i > 0) {
                     entry = (entry + STACK_CAPACITY - 1) % STACK_CAPACITY;
-                    occ = occluder(stack[entry], p, e);
+                    vertex = stack[entry];
+                    linked = vertex.w > 0.5;
+                    occ = occluder(vertex.xyz, p, e);
                 }
-                if (occ.dist == 0.0) continue;
-                float f = falloff(occ.dist);
-#if ESTIMATOR == 2
-                float theta = acos(clamp(occ.elevation, -1.0, 1.0));
-                if (theta < horizon) {
-                    occlusion += f * (slice_measure(horizon, gamma) - slice_measure(theta, gamma));
-                    horizon = theta;
-                }
-#else
-                if (occ.elevation > horizon) {
-                    occlusion += f * (occ.elevation - horizon);
-                    horizon = occ.elevation;
-                }
+#if OCCLUDERS == 1
+                newer = at;
+                at = vec2(dot(vertex.xyz - p, w), occ.elevation * occ.dist);
 #endif
+                if (occ.dist == 0.0 || !(occ.elevation > horizon)) continue;
+#if OCCLUDERS == 1
+                if (piece)
+                    occlusion += piece_occlusion(newer, at, horizon, occ.elevation, cg);
+                else
+#endif
+                    occlusion += falloff(occ.dist) * (measure_to(occ.elevation, cg) - measure_to(horizon, cg));
+                horizon = occ.elevation;
             }
             int idx = record_index(orientation, texel);
 #if ESTIMATOR == 2
-            vec2 record = np_len * vec2(occlusion, open_measure);   // both sides add up
-            records[idx] = sign > 0 ? record : records[idx] + record;
+            vec2 record = np_len * vec2(occlusion, measure_to(1.0, cg) - measure_to(tangent, cg));
+            records[idx] = sign > 0 ? record : records[idx] + record;   // both sides add up
 #else
             float value = tangent + occlusion;                     // the paper's per-side value
             records[idx] = sign > 0 ? value : clamp(records[idx] + value, 0.0, 2.0) * 0.5;
 #endif
         }
+#if OCCLUDERS == 1
+        bool link = count > 0 && same_surface(z, stack[top].z);
+        if (link && count > 1 && stack[top].w > 0.5) {
+            vec3 d1 = stack[top].xyz - stack[(top + STACK_CAPACITY - 1) % STACK_CAPACITY].xyz;
+            vec3 d2 = p - stack[top].xyz;
+            if (dot(d1, d2) > 0.0 && length(cross(d1, d2)) <= STRAIGHT_SINE * length(d1) * length(d2)) {
+                stack[top].xyz = p;   // p extends the straight piece
+                continue;
+            }
+        }
+#else
+        bool link = false;
+#endif
         // Push; a full ring overwrites its oldest entry (graceful overflow).
         top = (top + 1) % STACK_CAPACITY;
-        stack[top] = p;
+        stack[top] = vec4(p, link ? 1.0 : 0.0);
         count = min(count + 1, STACK_CAPACITY);
     }
 }

@@ -37,8 +37,8 @@ def _add_pass_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--line-spacing", type=float, default=1.0, help="pixels between lines (default 1)")
     g.add_argument("--sample-spacing", type=int, default=1, help="pixels between samples (default 1)")
     g.add_argument("--stack-capacity", type=int, default=16, help="occluders kept per line (default 16)")
-    g.add_argument("--estimator", choices=("paper", "horizon", "cosine"), default="horizon",
-                   help="paper (depth only, fixed tangent), horizon (default) or cosine (GTAO's slice integral)")
+    g.add_argument("--estimator", choices=("paper", "horizon", "cosine"), default="cosine",
+                   help="paper (depth only, fixed tangent), horizon (sin h - sin t) or cosine (default: GTAO's slice integral)")
     g.add_argument("--occluders", choices=("largest", "stack"), default="stack",
                    help="largest occluder per line (the paper, O(1)) or walk the stack (default)")
     g.add_argument("--guard-band", type=int, default=None,

@@ -46,8 +46,40 @@ def occluder(o: np.ndarray, p: np.ndarray, e: np.ndarray, settings: Settings):
     return c, w, np.where(valid, dist, 0.0)
 
 
-def slice_measure(theta, gamma):
-    return -0.25 * np.cos(2.0 * theta - gamma) + 0.5 * theta * np.sin(gamma)
+STRAIGHT_SINE = 0.1
+GAUSS_NODE = 0.5773502691896258
+
+
+def density(c, cg, cosine: bool):
+    """The slice measure per unit cosine (see glsl/sweep.comp); cg = (cos, sin) of gamma."""
+    if not cosine:
+        return np.ones_like(c)
+    return c * cg[0] + np.sqrt(np.maximum(0.0, 1.0 - c * c)) * cg[1]
+
+
+def measure_to(c, cg, cosine: bool):
+    """Antiderivative of :func:`density` over the cosine."""
+    if not cosine:
+        return c
+    s = np.sqrt(np.maximum(0.0, 1.0 - c * c))
+    return 0.5 * cg[0] * c * c + 0.5 * cg[1] * (c * s - np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def piece_occlusion(a, b, lo, hi, cg, settings, cosine: bool):
+    """Falloff-weighted measure of the directions lo..hi toward the straight pieces from
+    vertices a to b, each (cosine, distance) from the receiver: two-point Gauss."""
+    ax, ay = a[1] * np.sqrt(np.maximum(0.0, 1.0 - a[0] ** 2)), a[1] * a[0]
+    mx, my = b[1] * np.sqrt(np.maximum(0.0, 1.0 - b[0] ** 2)) - ax, b[1] * b[0] - ay
+    area = ax * my - ay * mx
+    half = 0.5 * (hi - lo)
+    total = 0.0
+    for node in (-GAUSS_NODE, GAUSS_NODE):
+        c = 0.5 * (hi + lo) + half * node
+        cross = np.sqrt(np.maximum(0.0, 1.0 - c * c)) * my - c * mx
+        ok = np.abs(cross) > 1e-30
+        t = np.where(ok, np.minimum(np.abs(area / np.where(ok, cross, 1.0)), 1e18), 1e18)
+        total = total + falloff(t, settings) * density(c, cg, cosine)
+    return total * half
 
 
 def reconstruct_normals(view_z: np.ndarray, projection: Projection) -> np.ndarray:
@@ -124,6 +156,7 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
     s = settings.sample_spacing
     phase = g % s
     cap = settings.stack_capacity
+    polyline = settings.occluders == "stack"
     lines = np.arange(o.line_count)
     extents = np.array([o.samples(j, major, minor, s, phase) for j in lines], dtype=np.int64).reshape(-1, 2)
     lo, hi = extents[:, 0], extents[:, 1]
@@ -133,6 +166,7 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
     for sign in (1, -1):
         side = (-sign * o.step[0], -sign * o.step[1])
         stack = np.zeros((o.line_count, cap, 3))
+        linked = np.zeros((o.line_count, cap), dtype=bool)   # continues the entry below it
         count = np.zeros(o.line_count, dtype=np.int64)
         top = np.zeros(o.line_count, dtype=np.int64)
         for step in range(int(length.max())):
@@ -149,7 +183,7 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
             p = projection.view_position(cx, cy, z, (w_in, h_in))
             e = toward_eye(p, projection)
             best_c, best_w, _ = occluder(stack[live, top[live]], p, e, settings)
-            while True:
+            while not polyline:   # the paper's pops; stack mode keeps the whole polyline
                 below = (top[live] - 1) % cap
                 b_c, b_w, _ = occluder(stack[live, below], p, e, settings)
                 pop = (count[live] > 1) & (b_c >= best_c) & (b_w >= best_w)
@@ -172,30 +206,29 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
                 np_len = np.hypot(a, b)
                 tangent = np.full(len(r), FIXED_TANGENT) if settings.estimator == "paper" else -b / np_len
                 cosine = settings.estimator == "cosine"
-                if cosine:
-                    horizon = np.arccos(np.clip(tangent, -1.0, 1.0))
-                    gamma = horizon - np.pi / 2
-                    open_measure = slice_measure(horizon, gamma) - slice_measure(0.0, gamma)
-                else:
-                    horizon = tangent.copy()
+                cg = (np.sqrt(np.maximum(0.0, 1.0 - tangent ** 2)), -tangent)   # projected normal
+                horizon = tangent.copy()
                 occlusion = np.zeros(len(r))
-                walk = count[lr] if settings.occluders == "stack" else np.minimum(count[lr], 1)
+                walk = count[lr] if polyline else np.minimum(count[lr], 1)
                 entry = top[lr].copy()
+                c, _, dist = occluder(stack[lr, entry], p[r], e[r], settings)
+                link = linked[lr, entry]
                 for i in range(int(walk.max()) if len(walk) else 0):
+                    piece = (i > 0) & link
+                    newer = (c, dist)
                     if i > 0:
                         entry = (entry - 1) % cap
-                    c, _, dist = occluder(stack[lr, entry], p[r], e[r], settings)
-                    use = (i < walk) & (dist > 0)
-                    f = falloff(dist, settings)
-                    if cosine:
-                        theta = np.arccos(np.clip(c, -1.0, 1.0))
-                        rise = use & (theta < horizon)
-                        occlusion += np.where(rise, f * (slice_measure(horizon, gamma) - slice_measure(theta, gamma)), 0.0)
-                        horizon = np.where(rise, theta, horizon)
-                    else:
-                        rise = use & (c > horizon)
-                        occlusion += np.where(rise, f * (c - horizon), 0.0)
-                        horizon = np.where(rise, c, horizon)
+                        link = linked[lr, entry]
+                        c, _, dist = occluder(stack[lr, entry], p[r], e[r], settings)
+                    rise = (i < walk) & (dist > 0) & (c > horizon)
+                    value = falloff(dist, settings) * (measure_to(c, cg, cosine) - measure_to(horizon, cg, cosine))
+                    if piece.any():
+                        value = np.where(piece, piece_occlusion(newer, (c, dist), horizon, c, cg, settings, cosine),
+                                         value)
+                    occlusion += np.where(rise, value, 0.0)
+                    horizon = np.where(rise, c, horizon)
+                if cosine:
+                    open_measure = measure_to(1.0, cg, True) - measure_to(tangent, cg, True)
                 if cosine:   # (occlusion, measure); the backward sweep adds its side
                     record = np.stack([np_len * occlusion, np_len * open_measure], -1)
                     records[index, qy[r], qx[r]] = record if sign > 0 else records[index, qy[r], qx[r]] + record
@@ -206,9 +239,20 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
                     else:
                         records[index, qy[r], qx[r], 0] = np.clip(records[index, qy[r], qx[r], 0] + value, 0.0, 2.0) * 0.5
                     records[index, qy[r], qx[r], 1] = 1.0
-            top[live] = (top[live] + 1) % cap
-            stack[live, top[live]] = p
-            count[live] = np.minimum(count[live] + 1, cap)
+            # Stack mode keeps a polyline: a straight continuation moves the piece's end.
+            t = top[live]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                link = polyline & (count[live] > 0) & (np.abs(1.0 - stack[live, t, 2] / z) < settings.depth_tolerance)
+            d1 = stack[live, t] - stack[live, (t - 1) % cap]
+            d2 = p - stack[live, t]
+            straight = (np.linalg.norm(np.cross(d1, d2), axis=-1)
+                        <= STRAIGHT_SINE * np.linalg.norm(d1, axis=-1) * np.linalg.norm(d2, axis=-1))
+            extend = link & (count[live] > 1) & linked[live, t] & (np.sum(d1 * d2, -1) > 0) & straight
+            new_top = np.where(extend, t, (t + 1) % cap)
+            top[live] = new_top
+            stack[live, new_top] = p
+            linked[live, new_top] = link
+            count[live] = np.where(extend, count[live], np.minimum(count[live] + 1, cap))
 
 
 def _gather(orients, view_z, settings, records):

@@ -25,16 +25,20 @@ class Settings:
     sample_spacing: distance between samples along a line in pixels (major axis); integer 1..8.
     guard_band: texels on each side by which the depth input is larger than the output; they
         warm up the occluder stacks but receive nothing.
-    stack_capacity: occluders kept per line (a ring: on overflow the oldest is dropped). 2..64.
+    stack_capacity: polyline vertices kept per line in ``"stack"`` mode, occluders in
+        ``"largest"`` mode (a ring: on overflow the oldest is dropped). 2..64. A straight run
+        of surface is one vertex, so planes cost one entry; curved surfaces one per ~12
+        degrees of turn (the sweep's STRAIGHT_SINE).
     estimator: how a slice's horizons become obscurance. ``"paper"``: depth only, the paper's
         fixed tangent (-0.85), normals ignored. ``"horizon"``: the receiver's tangent in the
         slice, sin h - sin t (as HBAO). ``"cosine"``: the cosine-weighted slice integral with
         the projected normal (as GTAO), exact per slice for its horizons. The last two use the
         app's normals, or normals reconstructed from depth when none are given.
-    occluders: ``"largest"``: the top of each line's stack only (O(1), the paper);
-        ``"stack"``: every occluder on the stack that rises above the previous one covers the
-        directions between their horizons with its own falloff (piecewise first hit), at most
-        ``stack_capacity`` per receiver.
+    occluders: ``"largest"``: the paper's stack (pop what the entry below dominates), its top
+        only (O(1)). ``"stack"``: the stack holds the polyline of the surface already swept,
+        nothing popped; every vertex that rises above the horizon so far covers the directions
+        between, each direction weighted by the falloff at its exact hit on the straight piece
+        leading to the vertex (at the vertex itself across a depth discontinuity).
     depth_tolerance: relative view-depth difference |1 - z2 / z| beyond which two texels are
         taken as different surfaces: a sample between them is not interpolated, and a gather
         tap's weight falls linearly to 0 at it.
@@ -48,7 +52,7 @@ class Settings:
     guard_band: int = 0
     stack_capacity: int = 16
     depth_tolerance: float = 0.1
-    estimator: str = "horizon"
+    estimator: str = "cosine"
     occluders: str = "stack"
 
     def __post_init__(self) -> None:

@@ -65,10 +65,10 @@ def crease_setup(size=(160, 160)):
 
 # Measured mean |V - exact| on floor pixels 0.01..1.5 from the wall (160x160, K = 16, R = 0.5,
 # stack capacity 16); the bounds leave ~15 % headroom. Normals: given ("n") or from depth ("d").
-CREASE = [("paper", "largest", "d", 0.0356), ("paper", "stack", "d", 0.0296),
-          ("horizon", "largest", "n", 0.0360), ("horizon", "largest", "d", 0.0370),
-          ("horizon", "stack", "n", 0.0266), ("horizon", "stack", "d", 0.0276),
-          ("cosine", "largest", "n", 0.0422), ("cosine", "stack", "n", 0.0361), ("cosine", "stack", "d", 0.0393)]
+CREASE = [("paper", "largest", "d", 0.0356), ("paper", "stack", "d", 0.0067),
+          ("horizon", "largest", "n", 0.0360), ("horizon", "largest", "d", 0.0359),
+          ("horizon", "stack", "n", 0.0068), ("horizon", "stack", "d", 0.0068),
+          ("cosine", "largest", "n", 0.0422), ("cosine", "stack", "n", 0.0087), ("cosine", "stack", "d", 0.0114)]
 
 
 def _crease_error(ctx, estimator, occluders, normals, capacity=16):
@@ -93,11 +93,42 @@ def test_crease_matches_integrated_obscurance(ctx, estimator, occluders, normals
     assert means[0] < 0.75
 
 
+def test_default_mode_meets_the_crease_target(ctx):
+    # The target: <= 0.02 in the default mode with K = 16, normals from depth.
+    default = lsao_gl.Settings()
+    assert (default.estimator, default.occluders, default.directions) == ("cosine", "stack", 16)
+    assert _crease_error(ctx, "cosine", "stack", "d")[3] <= 0.02
+
+
+def test_crease_error_stays_as_capacity_grows(ctx):
+    # Planes are one polyline entry each: the crease fits any capacity, so the error stays.
+    errors = [_crease_error(ctx, "cosine", "stack", "d", c)[3] for c in (4, 16, 64)]
+    assert errors[0] >= errors[1] - 1e-4 and abs(errors[1] - errors[2]) < 1e-4
+    # measured 0.0122 / 0.0114 / 0.0114
+
+
+def sphere_setup(size=(128, 128)):
+    scene = analytic.AnalyticScene([analytic.Plane((0, 0, 0), (0, 1, 0)), analytic.Sphere((0, 0.8, -4.0), 0.8)])
+    cam = analytic.Camera(analytic.look_at((0, 1.6, -0.5), (0, 0.5, -4.0)), perspective(50, 1, 0.05, 100))
+    return scene.render(cam, size)
+
+
 @pytest.mark.parametrize("estimator", ["paper", "horizon", "cosine"])
 def test_stack_error_falls_as_capacity_grows(ctx, estimator):
-    errors = [_crease_error(ctx, estimator, "stack", "d", c)[3] for c in (16, 32, 64)]
+    # A curved surface needs one polyline vertex per ~12 degrees: there capacity matters.
+    # Scored against the screen-space ray march (the same height field, no line sweep).
+    from lsao_gl.baselines import RayMarchReference
+    from test_accuracy import run
+    frame = sphere_setup()
+    ref = run(ctx, RayMarchReference, frame, radius=0.6, azimuths=16, elevations=16, steps=96)
+    mask = ~np.isnan(frame.view_z)
+    errors = [np.abs(run(ctx, lsao_gl.LSAOPass, frame, radius=0.6, estimator=estimator, stack_capacity=c)
+                     - ref)[mask].mean() for c in (2, 4, 8, 16, 64)]
     assert errors[0] > errors[1] > errors[2]
-    # measured (horizon, normals from depth): 0.028 / 0.016 / 0.008
+    assert errors[3] < 0.5 * errors[0]
+    if estimator == "cosine":   # exact per slice: more of the polyline never hurts
+        assert all(b <= a + 1e-4 for a, b in zip(errors, errors[1:]))
+    # measured (cosine): 0.081 / 0.045 / 0.029 / 0.028 / 0.028
 
 
 def test_crease_integral_limits():

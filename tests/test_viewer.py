@@ -21,7 +21,7 @@ def test_viewer_smoke(tmp_path):
     facts = json.loads(lines[0][6:])
     assert facts["first_frame"] == 1
     assert facts["after_keys"] == 17                          # one frame per change, no more
-    assert facts["settings"] == [24, "quadratic", "lit_no_ao", "cosine", "largest", 32]
+    assert facts["settings"] == [24, "quadratic", "lit_no_ao", "paper", "largest", 32]   # M: cosine -> paper
     assert "radius" in facts["bad_setting"][0] and facts["bad_setting"][1]
     assert facts["resized"] == [400, 260]
     assert all(os.path.getsize(p) > 0 for p in facts["screenshots"])
