@@ -1,12 +1,11 @@
 """``lsao bench accuracy``: what accuracy costs in time. LSAO, HBAO and GTAO on identical
-G-buffers, timed (median of repeats) and scored against two references: the screen-space ray
+G-buffers, timed (fastest of repeats) and scored against two references: the screen-space ray
 march (the algorithm's own error) and rays against the real triangles (adds what a depth buffer
 cannot see). Writes tables, error-vs-time plots and side-by-side images."""
 from __future__ import annotations
 
 import math
 import os
-import statistics
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +25,10 @@ SHARED = Path(__file__).resolve().parents[2] / "shared" / "scenes"
 LSAO_GRID = [dict(directions=k) for k in (4, 8, 12, 16, 24, 32, 64)] + [
     dict(directions=16, line_spacing=2.0), dict(directions=16, sample_spacing=2),
     dict(directions=32, line_spacing=2.0, sample_spacing=2),
+    dict(directions=4, line_spacing=2.0, sample_spacing=2), dict(directions=8, line_spacing=2.0, sample_spacing=2),
+    dict(directions=4, line_spacing=3.0, sample_spacing=3), dict(directions=8, line_spacing=2.0, sample_spacing=2,
+                                                                stack_capacity=8),
+    dict(directions=4, sample_spacing=2), dict(directions=8, sample_spacing=2),
     *[dict(directions=16, stack_capacity=c) for c in (4, 8, 32)]]
 MODE_GRID = lambda **mode: [dict(directions=k, **mode) for k in (4, 8, 16, 32)]
 HBAO_GRID = [dict(directions=d, steps=s) for d in (4, 8, 16) for s in (4, 8, 16, 32)]
@@ -33,13 +36,14 @@ GTAO_GRID = [dict(slices=n, steps=s) for n in (1, 2, 4, 8) for s in (4, 8, 16)]
 METHODS = {"LSAO": (LSAOPass, LSAO_GRID),
            "LSAO paper": (LSAOPass, MODE_GRID(estimator="paper", occluders="largest")),
            "LSAO horizon largest": (LSAOPass, MODE_GRID(estimator="horizon", occluders="largest")),
-           "LSAO cosine stack": (LSAOPass, MODE_GRID(estimator="cosine", occluders="stack")),
+           "LSAO horizon stack": (LSAOPass, MODE_GRID(estimator="horizon", occluders="stack")),
            "HBAO": (HBAOPass, HBAO_GRID), "GTAO": (GTAOPass, GTAO_GRID)}
 HEADLINE = dict(directions=16)
 COLOURS = {"LSAO": "tab:red", "LSAO paper": "tab:orange", "LSAO horizon largest": "tab:pink",
-           "LSAO cosine stack": "tab:purple", "HBAO": "tab:blue", "GTAO": "tab:green"}
-LABELS = {"LSAO": "LSAO default (horizon, stack 16)", "LSAO paper": "LSAO paper (fixed tangent, largest)",
-          "LSAO horizon largest": "LSAO horizon, largest", "LSAO cosine stack": "LSAO cosine, stack 16"}
+           "LSAO horizon stack": "tab:purple", "HBAO": "tab:blue", "GTAO": "tab:green"}
+LABELS = {"LSAO": "LSAO default (cosine, stack 16)", "LSAO paper": "LSAO paper (fixed tangent, largest)",
+          "LSAO horizon largest": "LSAO horizon, largest", "LSAO horizon stack": "LSAO horizon, stack 16"}
+PAPER_BUDGET = 1.5   # the issue's target: 40 % less error than the paper mode within 1.5x its time
 IMAGE_SETTINGS = {"LSAO": dict(directions=16), "HBAO": dict(directions=8, steps=8), "GTAO": dict(slices=4, steps=8),
                   "LSAO paper": dict(directions=16, estimator="paper", occluders="largest")}
 REFERENCE_RAYS = dict(azimuths=32, elevations=16, steps=96)
@@ -149,7 +153,8 @@ class Harness:
         return Frame(depth, normals, wide, mask, world_p, world_n, scene.positions.reshape(-1, 3, 3), scene.default_radius)
 
     def run(self, cls, frame: Frame, **settings):
-        """(visibility, median ms, min ms) of a pass class on a frame."""
+        """(visibility, ms) of a pass class on a frame: the fastest of ``repeats`` runs after a
+        warm-up (on a shared machine the minimum is the least disturbed figure)."""
         times = []
         with cls(self.ctx, self.size, guard_band=self.guard, radius=settings.pop("radius", frame.radius),
                  **settings) as p:
@@ -159,7 +164,7 @@ class Harness:
                 if i:
                     times.append(p.timings["total"])
             v = p.read()
-        return v, statistics.median(times), min(times)
+        return v, min(times)
 
     def reference(self, frame: Frame, **rays) -> np.ndarray:
         with RayMarchReference(self.ctx, self.size, guard_band=self.guard, radius=frame.radius,
@@ -198,6 +203,24 @@ def time_to_reach(points, target: float):
     return None
 
 
+def best_within(points, budget: float):
+    """Lowest error among (time, error) points that take at most ``budget``; None if none."""
+    inside = [e for t, e in points if t <= budget]
+    return min(inside) if inside else None
+
+
+def budgets_lost(points, others):
+    """Time budgets that both point sets reach at which ``points`` is not strictly better:
+    [(budget, own best, other best)], checked at every time either set has a point."""
+    start = max(min(t for t, _ in points), min(t for t, _ in others))
+    lost = []
+    for budget in sorted({t for t, _ in points + others if t >= start}):
+        own, other = best_within(points, budget), best_within(others, budget)
+        if own >= other:
+            lost.append((budget, own, other))
+    return lost
+
+
 def _label(settings) -> str:
     short = {"directions": "K", "steps": "S", "slices": "sl", "line_spacing": "ls", "sample_spacing": "ss",
              "stack_capacity": "cap", "estimator": "", "occluders": ""}
@@ -232,7 +255,8 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
 
     lines = ["# What accuracy costs in time", "",
              f"Machine: {_machine(ctx)}. Times: {'CPU clock around each dispatch (llvmpipe)' if 'llvmpipe' in ctx.info['GL_RENDERER'] else 'GPU timer queries'}, "
-             f"median of {harness.repeats} runs, whole pass (linearize + AO), ms.",
+             f"fastest of {harness.repeats} runs after a warm-up (the machine is shared; the minimum is the least "
+             "disturbed figure), whole pass (linearize + AO), ms.",
              f"Resolution {size[0]}x{size[1]} with a {guard}-texel guard band; inverse-square falloff, radius 6 % of each "
              "scene's bounding-box diagonal; every method gets the same G-buffer (linear depth, normals).",
              f"References: screen-space ray march ({REFERENCE_RAYS['azimuths']} x {REFERENCE_RAYS['elevations']} "
@@ -240,8 +264,8 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
              "field of infinite thickness) and " + ("embree rays against the real triangles (256 per pixel)."
                                                    if has_embree else "no ray-traced reference (embreex is not installed)."),
              "Errors: |V - V_ref| over non-sky pixels: mean (MAE), RMSE, 99th percentile. Seeds fixed.", ""]
-    header_end = len(lines)      # the headline table goes here once every scene is measured
-    headline_rows = []
+    header_end = len(lines)      # the headline tables go here once every scene is measured
+    headline_rows, target_rows = [], []
     total_steps = len(scene_list) * (2 + sum(len(g) for _, g in grids.values()))
     progress = tqdm(total=total_steps, desc="accuracy", unit="run")
     for name, scene, camera in scene_list:
@@ -260,10 +284,10 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
         for method, (cls, grid) in grids.items():
             for settings in grid:
                 progress.set_postfix_str(f"{name}: {method} {_label(settings)}")
-                v, t_med, t_min = harness.run(cls, frame, **dict(settings))
+                v, t_ms = harness.run(cls, frame, **dict(settings))
                 e_ss = errors(v, ss_ref, frame.mask)
                 e_rt = errors(v, rt_ref, frame.mask) if rt_ref is not None else None
-                results[method].append((settings, t_med, e_ss, e_rt))
+                results[method].append((settings, t_ms, e_ss, e_rt))
                 if settings == IMAGE_SETTINGS.get(method):
                     shown[method] = v
                 progress.update()
@@ -296,6 +320,8 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
             cells.append(f"{t_need / t_lsao:.1f}x ({t_need:.1f} ms)" if t_need else
                          f"not reached (best {min(e for _, e in pts):.4f})")
         headline_rows.append(cells)
+        if paper is not None:
+            target_rows.append(_target_row(name, paper, results))
 
         # plot
         fig, axes = plt.subplots(1, 2 if rt_ref is not None else 1, figsize=(11 if rt_ref is not None else 6, 4.2),
@@ -348,6 +374,15 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
             "Interpolated (log-log) on each method's error-vs-time frontier (error vs the screen-space reference).", ""]
     head += _table(["scene", "LSAO K=16 MAE", "LSAO ms", "paper mode K=16 MAE (ms)", "HBAO needs", "GTAO needs"],
                    headline_rows) + [""]
+    if target_rows:
+        head += ["## Targets: against the paper's mode, and against HBAO and GTAO at every budget", "",
+                 f"Best LSAO setting (any mode in the grid) within {PAPER_BUDGET}x the paper mode's K=16 time, and "
+                 "whether LSAO's frontier (all its modes) is strictly below each baseline's at every time budget "
+                 "both reach (checked at every measured time), against the screen-space reference (ss: the "
+                 "target) and, for what a depth buffer cannot see, the ray-traced one (rt).", ""]
+        head += _table(["scene", "paper K=16 MAE (ms)", f"best LSAO within {PAPER_BUDGET}x", "MAE", "lower by",
+                        "below HBAO (ss)", "below GTAO (ss)", "below HBAO (rt)", "below GTAO (rt)"],
+                       target_rows) + [""]
     lines[header_end:header_end] = head
 
     if not quick:
@@ -357,6 +392,31 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
     print(text)
     print(f"wrote {out}")
     return 0
+
+
+def _target_row(name, paper, results) -> list:
+    budget = PAPER_BUDGET * paper[1]
+    lsao = [(m, s, t, e["mae"]) for m, entries in results.items() if m.startswith("LSAO")
+            for s, t, e, _ in entries]
+    inside = [r for r in lsao if r[2] <= budget]
+    best = min(inside, key=lambda r: r[3]) if inside else None
+    pts = [(t, e) for _, _, t, e in lsao]
+    cells = [name, f"{paper[2]['mae']:.4f} ({paper[1]:.1f})"]
+    knobs = {k: v for k, v in best[1].items() if k not in ("estimator", "occluders")} if best else {}
+    cells += [f"{best[0]} {_label(knobs)} ({best[2]:.1f} ms)", f"{best[3]:.4f}",
+              f"{100 * (1 - best[3] / paper[2]['mae']):.0f} %"] if best else ["-", "-", "-"]
+    rt_pts = [(t, e_rt["mae"]) for m, entries in results.items() if m.startswith("LSAO")
+              for _, t, _, e_rt in entries if e_rt is not None]
+    for key, own in ((2, pts), (3, rt_pts)):
+        for method in ("HBAO", "GTAO"):
+            theirs = [(r[1], r[key]["mae"]) for r in results[method] if r[key] is not None]
+            if not own or not theirs:
+                cells.append("-")
+                continue
+            lost = budgets_lost(own, theirs)
+            cells.append("yes" if not lost else f"no: {len(lost)} budgets, e.g. " + ", ".join(
+                f"{b:.1f} ms ({o:.4f} vs {x:.4f})" for b, o, x in lost[:2]))
+    return cells
 
 
 def rerun_scaling(out: Path, repeats: int = 5) -> None:
@@ -376,9 +436,9 @@ def _scaling(ctx, repeats) -> list:
         cam.zoom(0.65)
         h = Harness(ctx, size, 0, max(2, repeats // 2))
         frame = h.frame(yard, cam)
-        _, t_p, _ = h.run(LSAOPass, frame, directions=16, estimator="paper", occluders="largest")
-        _, t_l, _ = h.run(LSAOPass, frame, directions=16)
-        _, t_h, _ = h.run(HBAOPass, frame, directions=16, steps=32)
+        _, t_p = h.run(LSAOPass, frame, directions=16, estimator="paper", occluders="largest")
+        _, t_l = h.run(LSAOPass, frame, directions=16)
+        _, t_h = h.run(HBAOPass, frame, directions=16, steps=32)
         frame.depth.release()
         frame.normals.release()
         rows.append([f"{size[0]}x{size[1]}", f"{t_p:.1f}", f"{t_h / t_p:.1f}x", f"{t_l:.1f}", f"{t_h / t_l:.1f}x",
@@ -400,7 +460,7 @@ def _radius_sweep(ctx, harness, scene_entry) -> list:
         cells = [f"{frame.radius:.3g}"]
         for method in ("LSAO", "HBAO", "GTAO"):
             cls = METHODS[method][0]
-            v, t, _ = harness.run(cls, frame, **dict(IMAGE_SETTINGS[method]))
+            v, t = harness.run(cls, frame, **dict(IMAGE_SETTINGS[method]))
             cells += [f"{t:.1f}", f"{errors(v, ref, frame.mask)['mae']:.4f}"]
         rows.append(cells)
     frame.depth.release()

@@ -25,8 +25,8 @@ RADIUS = 0.5
 PAPER = dict(estimator="paper", occluders="largest")   # the paper's algorithm, as issue 2 specifies it
 KNOBS = [("paper, largest (the paper)", PAPER), ("horizon, largest", dict(estimator="horizon", occluders="largest")),
          ("cosine, largest", dict(estimator="cosine", occluders="largest")),
-         ("horizon, stack 8", dict(stack_capacity=8)), ("horizon, stack 16 (default)", {}),
-         ("horizon, stack 32", dict(stack_capacity=32)), ("cosine, stack 16", dict(estimator="cosine")),
+         ("horizon, stack 16", dict(estimator="horizon")), ("cosine, stack 8", dict(stack_capacity=8)),
+         ("cosine, stack 16 (default)", {}), ("cosine, stack 32", dict(stack_capacity=32)),
          ("default, K = 8", dict(directions=8)), ("default, K = 32", dict(directions=32)),
          ("default, line spacing 2", dict(line_spacing=2.0)), ("default, sample spacing 2", dict(sample_spacing=2))]
 
@@ -171,9 +171,10 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         "",
         *_table(["estimator, occluders / knob", "sweep", "gather", "normals", "total"], knob_rows),
         "",
-        "Walking the stack costs one occluder evaluation per entry per receiver; on planes the entries pile up to "
-        "the capacity (each nearer coplanar point weighs more, so none is popped), which is what the stack "
-        "capacity buys accuracy with (docs/accuracy.md).",
+        "Stack mode walks the line's polyline: one vertex evaluation per vertex per receiver and a two-point "
+        "integral per piece that rises above the horizon. A plane is one vertex however long, a curved surface "
+        "one per ~12 degrees of turn, so capacity beyond what the scene holds costs little (stack 8 / 16 / 32 "
+        "above); the pieces' integrals are most of the price over `largest` (docs/accuracy.md shows what they buy).",
         "",
     ]
     text = "\n".join(lines)

@@ -92,9 +92,10 @@ class Settings:
         return cls(**{**base, **overrides})
 
 
+# Chosen on docs/accuracy.md's error-vs-time frontiers (default mode: cosine, stack).
 PRESETS = {
-    "low": dict(directions=8, line_spacing=2.0, occluders="largest"),
-    "medium": dict(directions=12, stack_capacity=8),
+    "low": dict(directions=8, line_spacing=2.0, sample_spacing=2, stack_capacity=8),
+    "medium": dict(directions=8),
     "high": dict(directions=16),
     "ultra": dict(directions=32, stack_capacity=32),
     "paper": dict(directions=16, estimator="paper", occluders="largest"),

@@ -150,6 +150,16 @@ def test_frontier_and_interpolation():
     assert time_to_reach(pts, 0.01) is None and time_to_reach(pts, 0.5) == 1.0
 
 
+def test_budget_comparison():
+    from lsao_gl.accuracy import best_within, budgets_lost
+    ours = [(1.0, 0.2), (2.0, 0.1), (4.0, 0.05)]
+    theirs = [(0.5, 0.3), (1.5, 0.15), (3.0, 0.08)]
+    assert best_within(ours, 0.9) is None and best_within(ours, 2.5) == 0.1
+    # shared budgets start at 1.0: at 1.5 ours (0.2) is worse than theirs (0.15); at 3.0 too
+    assert budgets_lost(ours, theirs) == [(1.5, 0.2, 0.15), (3.0, 0.1, 0.08)]
+    assert budgets_lost([(1.0, 0.1), (3.0, 0.05)], theirs) == []
+
+
 def test_accuracy_report_quick(tmp_path, ctx):
     from lsao_gl import cli
     out = tmp_path / "accuracy.md"

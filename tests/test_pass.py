@@ -1,4 +1,6 @@
 """Sky, non-finite input, sizes, settings ranges, determinism, input kinds, lifetimes."""
+import dataclasses
+
 import moderngl
 import numpy as np
 import pytest
@@ -134,3 +136,19 @@ def test_pass_lifetime(ctx, demo_frame):
         ao.run(depth, demo_frame.projection)
     assert len(depth.read()) == w * h * 4   # the app's texture is alive
     depth.release()
+
+
+def test_presets_are_valid_and_ordered_by_cost(ctx):
+    # Each preset runs; cheaper presets do less sweep work (lines x samples x orientations).
+    frame = analytic.demo_scene().render(analytic.default_camera((64, 48)), (64, 48))
+    work = {}
+    for name in ("low", "medium", "high", "ultra", "paper"):
+        s = lsao_gl.Settings.preset(name)
+        v = lsao_gl.ambient_obscurance(frame.depth, frame.projection, ctx=ctx, **dataclasses.asdict(s))
+        assert np.isfinite(v).all() and v.min() < 0.95
+        work[name] = s.directions / (s.line_spacing * s.sample_spacing)
+    assert work["low"] < work["medium"] < work["high"] < work["ultra"]
+    assert lsao_gl.Settings.preset("high") == lsao_gl.Settings()
+    assert lsao_gl.Settings.preset("low", radius=2.0).radius == 2.0
+    with pytest.raises(ValueError, match="unknown preset"):
+        lsao_gl.Settings.preset("extreme")
