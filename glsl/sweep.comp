@@ -108,7 +108,11 @@ float piece_occlusion(vec2 a, vec2 b, float lo, float hi, vec2 cg) {
     float half_width = 0.5 * (hi - lo), mid = 0.5 * (hi + lo);
     vec2 c = vec2(mid - half_width * GAUSS_NODE, mid + half_width * GAUSS_NODE);
     vec2 cross_dir = sqrt(max(vec2(0.0), 1.0 - c * c)) * m.y - c * m.x;
-    vec2 t = min(abs(area / cross_dir), vec2(1.0e18));   // parallel: inf, capped
+    // A direction parallel to the piece never hits it: cap t where the falloff is ~1e-8 of its
+    // peak, not at float range (a far cap made F * measure denormal: slow on CPUs, and on every
+    // plane, whose own piece lies along the receiver's tangent).
+    float far_hit = 1.0e4 * u_radius;
+    vec2 t = min(abs(area) / max(abs(cross_dir), vec2(1.0e-30)), vec2(far_hit));
     return (falloff(t.x) * density(c.x, cg) + falloff(t.y) * density(c.y, cg)) * half_width;
 }
 

@@ -76,8 +76,7 @@ def piece_occlusion(a, b, lo, hi, cg, settings, cosine: bool):
     for node in (-GAUSS_NODE, GAUSS_NODE):
         c = 0.5 * (hi + lo) + half * node
         cross = np.sqrt(np.maximum(0.0, 1.0 - c * c)) * my - c * mx
-        ok = np.abs(cross) > 1e-30
-        t = np.where(ok, np.minimum(np.abs(area / np.where(ok, cross, 1.0)), 1e18), 1e18)
+        t = np.minimum(np.abs(area) / np.maximum(np.abs(cross), 1e-30), 1e4 * settings.radius)
         total = total + falloff(t, settings) * density(c, cg, cosine)
     return total * half
 
