@@ -103,12 +103,14 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
                            f"{t['sweep'][0] / t['memory_floor'][0]:.2f}"])
         progress.update()
 
-    radius_rows, radius_sweeps, radius_totals = [], [], []
+    radius_rows, radius_sweeps, radius_totals, default_sweeps = [], [], [], []
     for r in RADII:
         t = bench.measure(mid, radius=r, **PAPER)
+        d = bench.measure(mid, radius=r)           # the default mode (cosine, polyline stack)
         radius_sweeps.append(t["sweep"][1])   # min: robust to a busy machine
         radius_totals.append(t["total"][1])
-        radius_rows.append([r, _ms(t["sweep"]), _ms(t["gather"]), _ms(t["total"])])
+        default_sweeps.append(d["sweep"][1])
+        radius_rows.append([r, _ms(t["sweep"]), _ms(t["gather"]), _ms(t["total"]), _ms(d["sweep"]), _ms(d["total"])])
         progress.update()
 
     frame = bench.frame(mid)
@@ -126,6 +128,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
     progress.close()
 
     spread = (max(radius_sweeps) - min(radius_sweeps)) / statistics.median(radius_sweeps)
+    default_spread = (max(default_sweeps) - min(default_sweeps)) / statistics.median(default_sweeps)
     total_spread = (max(radius_totals) - min(radius_totals)) / statistics.median(radius_totals)
     lines = [
         "# lsao_gl benchmark",
@@ -152,12 +155,12 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         "",
         f"## Radius sweep ({mid[0]}x{mid[1]}, {RADII[-1] / RADII[0]:.0f}x range)",
         "",
-        *_table(["radius", "sweep", "gather", "total"], radius_rows),
+        *_table(["radius", "sweep", "gather", "total", "default mode: sweep", "default mode: total"], radius_rows),
         "",
         f"Sweep cost spread over the radii (min of runs): {100 * spread:.1f} % of the median. The pop rule's "
         "falloff weights make stacks a little deeper at large radii (more stack entries survive); the cost "
-        "per step stays bounded. Whole frame: "
-        f"{100 * total_spread:.1f} %.",
+        f"per step stays bounded. Whole frame: {100 * total_spread:.1f} %. The default mode pops nothing, so "
+        f"the radius only enters its arithmetic: its sweep spreads {100 * default_spread:.1f} %.",
         "",
         f"## Sky costs nothing ({mid[0]}x{mid[1]})",
         "",
@@ -174,7 +177,8 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         "Stack mode walks the line's polyline: one vertex evaluation per vertex per receiver and a two-point "
         "integral per piece that rises above the horizon. A plane is one vertex however long, a curved surface "
         "one per ~12 degrees of turn, so capacity beyond what the scene holds costs little (stack 8 / 16 / 32 "
-        "above); the pieces' integrals are most of the price over `largest` (docs/accuracy.md shows what they buy).",
+        "above); against `largest` the walk and its pieces' integrals about double the sweep (docs/accuracy.md "
+        "shows what they buy).",
         "",
     ]
     text = "\n".join(lines)
