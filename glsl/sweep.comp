@@ -36,7 +36,8 @@ const float POP_TANGENT = FIXED_TANGENT;   // the paper's rule
 #else
 const float POP_TANGENT = -1.0;            // (cos to eye + 1) * F
 #endif
-// Consecutive steps whose directions differ by less than this sine continue one straight piece.
+// A step whose direction differs from its piece's by less than this sine (~6 degrees) extends
+// the piece: exact for planes; a curved surface becomes chords of ~12 degrees of turn.
 const float STRAIGHT_SINE = 0.1;
 const float GAUSS_NODE = 0.5773502691896258;   // two-point Gauss-Legendre on [-1, 1]
 
