@@ -1,5 +1,7 @@
 """A float64 numpy implementation of exactly the algorithm of glsl/ (same lines, same stack
-rule, same gather), for small images: the independent check of the shaders.
+rules, same gather), for small images: the independent check of the shaders. Where the shader
+has a cheaper equivalent (a polyline vertex's slice coordinates from dot products) this file
+derives the same quantity another way (from its cosine and distance).
 
     V = reference_obscurance(view_z, projection, settings, normals=None)
 
@@ -226,9 +228,8 @@ def _sweep_orientation(o, index, view_z, projection, settings, normals, records)
                                          value)
                     occlusion += np.where(rise, value, 0.0)
                     horizon = np.where(rise, c, horizon)
-                if cosine:
-                    open_measure = measure_to(1.0, cg, True) - measure_to(tangent, cg, True)
                 if cosine:   # (occlusion, measure); the backward sweep adds its side
+                    open_measure = measure_to(1.0, cg, True) - measure_to(tangent, cg, True)
                     record = np.stack([np_len * occlusion, np_len * open_measure], -1)
                     records[index, qy[r], qx[r]] = record if sign > 0 else records[index, qy[r], qx[r]] + record
                 else:
