@@ -95,10 +95,11 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
     res_rows, floor_rows, per_px = [], [], []
     for size in resolutions:
         t = bench.measure(size, memory_floor=True, radius=RADIUS, **PAPER)
+        d = bench.measure(size, radius=RADIUS)    # the default mode, for comparison
         px = size[0] * size[1]
         per_px.append(t["total"][0] * 1e6 / px)
         res_rows.append([f"{size[0]}x{size[1]}", _ms(t["linearize"]), _ms(t["sweep"]), _ms(t["gather"]),
-                         _ms(t["total"]), f"{per_px[-1]:.1f}"])
+                         _ms(t["total"]), f"{per_px[-1]:.1f}", _ms(d["total"]), f"{d['total'][0] / t['total'][0]:.2f}"])
         floor_rows.append([f"{size[0]}x{size[1]}", _ms(t["sweep"]), _ms(t["memory_floor"]),
                            f"{t['sweep'][0] / t['memory_floor'][0]:.2f}"])
         progress.update()
@@ -142,7 +143,8 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         "",
         "## Stages by resolution",
         "",
-        *_table(["resolution", "linearize", "sweep", "gather", "total", "ns / pixel"], res_rows),
+        *_table(["resolution", "linearize", "sweep", "gather", "total", "ns / pixel", "default mode: total",
+                 "default / paper"], res_rows),
         "",
         f"Time per pixel varies by {100 * (max(per_px) - min(per_px)) / min(per_px):.0f} % across resolutions.",
         "",
