@@ -377,7 +377,7 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
     if target_rows:
         head += ["## Targets: against the paper's mode, and against HBAO and GTAO at every budget", "",
                  f"Best LSAO setting (any mode in the grid) within {PAPER_BUDGET}x the paper mode's K=16 time, and "
-                 "whether LSAO's frontier (all its modes) is strictly below each baseline's at every time budget "
+                 "whether the default mode's frontier is strictly below each baseline's at every time budget "
                  "both reach (checked at every measured time), against the screen-space reference (ss: the "
                  "target) and, for what a depth buffer cannot see, the ray-traced one (rt).", ""]
         head += _table(["scene", "paper K=16 MAE (ms)", f"best LSAO within {PAPER_BUDGET}x", "MAE", "lower by",
@@ -400,14 +400,13 @@ def _target_row(name, paper, results) -> list:
             for s, t, e, _ in entries]
     inside = [r for r in lsao if r[2] <= budget]
     best = min(inside, key=lambda r: r[3]) if inside else None
-    pts = [(t, e) for _, _, t, e in lsao]
     cells = [name, f"{paper[2]['mae']:.4f} ({paper[1]:.1f})"]
     knobs = {k: v for k, v in best[1].items() if k not in ("estimator", "occluders")} if best else {}
     cells += [f"{best[0]} {_label(knobs)} ({best[2]:.1f} ms)", f"{best[3]:.4f}",
               f"{100 * (1 - best[3] / paper[2]['mae']):.0f} %"] if best else ["-", "-", "-"]
-    rt_pts = [(t, e_rt["mae"]) for m, entries in results.items() if m.startswith("LSAO")
-              for _, t, _, e_rt in entries if e_rt is not None]
-    for key, own in ((2, pts), (3, rt_pts)):
+    # the curves compared: the default (best) mode's own grid, not the union of modes
+    for key in (2, 3):
+        own = [(r[1], r[key]["mae"]) for r in results["LSAO"] if r[key] is not None]
         for method in ("HBAO", "GTAO"):
             theirs = [(r[1], r[key]["mae"]) for r in results[method] if r[key] is not None]
             if not own or not theirs:
