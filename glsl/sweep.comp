@@ -181,7 +181,7 @@ void sweep(Orientation o, int orientation, int line, ivec2 ks, int sign) {
             Occluder occ = best;
             vec4 vertex = stack[top];   // one private-array read per step: they are costly
             bool linked = vertex.w > 0.5;   // the piece from this vertex to the one below
-            vec2 at, newer;                 // slice coordinates of this vertex and the one above
+            vec2 at = vec2(0.0), newer = vec2(0.0);   // slice coordinates: this vertex, the one above
             for (int i = 0; i < walk; ++i) {
                 bool piece = i > 0 && linked;
                 if (i > 0) {
