@@ -85,6 +85,15 @@ int floor_div(int a, int b) {  // b > 0
     return a >= 0 ? a / b : -((-a + b - 1) / b);
 }
 
+// The same, exact while |a / b| < 2^21 (every per-texel use: quotients are texel indices):
+// a float estimate off by at most one, corrected with integer multiplies. CPUs have no vector
+// integer division (llvmpipe issues one scalar divide per lane), GPUs emulate it.
+int floor_div_near(int a, int b) {  // b > 0
+    int q = int(floor(float(a) / float(b)));
+    int r = a - q * b;
+    return q + (r < 0 ? -1 : 0) + (r >= b ? 1 : 0);
+}
+
 ivec2 major_minor_size(Orientation o) {
     return o.layout_.x == 0 ? u_input_size : u_input_size.yx;
 }

@@ -27,7 +27,7 @@ void main() {
         Orientation o = orientations[i];
         ivec2 uv = o.layout_.x == 0 ? texel : texel.yx;
         float line_spacing = float(o.layout_.z) / float(FIX_ONE);
-        int k0 = floor_div(uv.x - u_sample_phase, u_sample_spacing);
+        int k0 = floor_div_near(uv.x - u_sample_phase, u_sample_spacing);
         vec2 sum = vec2(0.0);
         float weight = 0.0;
         for (int dk = 0; dk < 2; ++dk) {
@@ -35,8 +35,8 @@ void main() {
             float w_major = 1.0 - abs(float(u - uv.x)) / float(u_sample_spacing);
             if (w_major <= 0.0) continue;
             // Line whose unrounded position is at or just below this texel's centre.
-            int below = floor_div(uv.y * FIX_ONE - o.layout_.y * u - o.layout_.w + FIX_ONE / 2,
-                                  o.layout_.z);
+            int below = floor_div_near(uv.y * FIX_ONE - o.layout_.y * u - o.layout_.w + FIX_ONE / 2,
+                                       o.layout_.z);
             for (int dl = 0; dl < 2; ++dl) {
                 int line = below + dl;
                 if (line < 0 || line >= o.extent.x) continue;

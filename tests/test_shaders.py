@@ -56,3 +56,49 @@ def test_shipped_shaders_compile(ctx):
         for quadratic in (0, 1):
             lib.compute(name, FALLOFF_QUADRATIC=quadratic, LINEAR_DEPTH=0, USE_NORMALS=1, STACK_CAPACITY=16)
     lib.release()
+
+
+FLOOR_DIV = """#version 430
+layout(local_size_x = 64) in;
+#include "common.glsl"
+layout(std430, binding = 4) buffer Cases { ivec4 cases[]; };   // (a, b, out near, out exact)
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= uint(cases.length())) return;
+    cases[i].z = floor_div_near(cases[i].x, cases[i].y);
+    cases[i].w = floor_div(cases[i].x, cases[i].y);
+}
+"""
+
+
+def test_float_estimated_floor_division_is_exact(ctx, tmp_path):
+    # floor_div_near replaces integer division in the gather; it must agree with Python's
+    # floor division wherever |a / b| < 2^21, including exact multiples and their neighbours.
+    import numpy as np
+    from lsao_gl.shaders import shader_dir
+    rng = np.random.default_rng(7)
+    b = np.concatenate([np.arange(1, 9), [65536, 98304, 65536 * 8], rng.integers(1, 1 << 19, 200)])
+    q = rng.integers(-(1 << 21) + 1, 1 << 21, (len(b), 8))
+    limit = 1 << 30                                          # |a| of every use: well inside int
+    q = np.clip(q, -limit // b[:, None] + 1, limit // b[:, None] - 1)
+    a = (q * b[:, None])[..., None] + np.array([-1, 0, 1])   # multiples and their neighbours
+    a = np.concatenate([a.reshape(len(b), -1), rng.integers(-limit, limit, (len(b), 8))], 1)
+    bb = np.broadcast_to(b[:, None], a.shape)
+    keep = np.abs(a // bb) < (1 << 21)
+    cases = np.zeros((int(keep.sum()), 4), np.int32)
+    cases[:, 0], cases[:, 1] = a[keep], bb[keep]
+    (tmp_path / "t.comp").write_text(FLOOR_DIV)
+    for name in ("common.glsl",):
+        (tmp_path / name).write_text((shader_dir() / name).read_text())
+    lib = ShaderLibrary(ctx, tmp_path)
+    buf = ctx.buffer(cases.tobytes())
+    try:
+        buf.bind_to_storage_buffer(4)
+        lib.compute("t.comp").run((len(cases) + 63) // 64)
+        out = np.frombuffer(buf.read(), np.int32).reshape(-1, 4)
+    finally:
+        buf.release()
+        lib.release()
+    expected = cases[:, 0].astype(np.int64) // cases[:, 1]
+    assert (out[:, 3] == expected).all()          # the integer version, as a check of the test
+    assert (out[:, 2] == expected).all()
