@@ -385,6 +385,7 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
                        target_rows) + [""]
     lines[header_end:header_end] = head
 
+    lines += _analytic_targets(ctx)
     if not quick:
         lines += _scaling(ctx, repeats) + _radius_sweep(ctx, harness, scene_list[0])
     text = "\n".join(lines)
@@ -416,6 +417,46 @@ def _target_row(name, paper, results) -> list:
             cells.append("yes" if not lost else f"no: {len(lost)} budgets, e.g. " + ", ".join(
                 f"{b:.1f} ms ({o:.4f} vs {x:.4f})" for b, o, x in lost[:2]))
     return cells
+
+
+CREASE_MODES = [("paper (the paper's mode)", dict(estimator="paper", occluders="largest")),
+                ("horizon, largest", dict(estimator="horizon", occluders="largest")),
+                ("horizon, stack", dict(estimator="horizon")), ("cosine, largest", dict(occluders="largest")),
+                ("cosine, stack (default)", {})]
+
+
+def _analytic_targets(ctx) -> list:
+    """The issue's analytic targets: the crease against its integrated obscurance, and planes
+    at every tilt up to grazing (V must stay >= 0.99 wherever normals are used)."""
+    from . import analytic
+    from .functional import ambient_obscurance
+    case = analytic.crease_case()
+    rows = []
+    for label, mode in CREASE_MODES:
+        cells = [label]
+        for normals in (case.frame.normals, None):
+            v = ambient_obscurance(case.frame.depth, case.frame.projection, normals=normals, radius=0.5, ctx=ctx,
+                                   **mode)
+            cells.append(f"{np.abs(v - case.exact)[case.floor].mean():.4f}")
+        rows.append(cells[:2] + ["(ignores normals)"] if mode.get("estimator") == "paper" else cells)
+    tilts = (0, 40, 80, 85, 89)
+    plane_rows = []
+    for label, mode in CREASE_MODES:
+        cells = [label]
+        for tilt in tilts:
+            frame = analytic.plane_frame((96, 96), tilt, fov=min(60.0, 1.6 * (90 - tilt)))
+            given = ambient_obscurance(frame.depth, frame.projection, normals=frame.normals, radius=1.0, ctx=ctx, **mode)
+            rebuilt = ambient_obscurance(frame.depth, frame.projection, radius=1.0, ctx=ctx, **mode)
+            cells.append(f"{given.min():.3f} / {rebuilt.min():.3f}")
+        plane_rows.append(cells)
+    return ["## Analytic targets", "",
+            "Crease (160x160, K = 16, R = 0.5): mean |V - exact| over floor pixels 0.01..1.5 from the wall, the "
+            "exact value integrated numerically (target: <= 0.02 in the default mode).", "",
+            *_table(["mode", "normals given", "normals from depth"], rows), "",
+            "Planes (96x96, K = 16, R = 1): the lowest V anywhere, normals given / reconstructed from depth "
+            "(target: >= 0.99 in every mode that uses normals; the paper's mode ignores them and darkens grazing "
+            "planes by design).", "",
+            *_table(["mode"] + [f"tilt {t} deg" for t in tilts], plane_rows), ""]
 
 
 def rerun_scaling(out: Path, repeats: int = 5) -> None:

@@ -7,6 +7,7 @@ space. Images are rows in GL order (row 0 = bottom). Window depth uses glDepthRa
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -190,3 +191,26 @@ def crease_obscurance(distance, radius: float, falloff: str = "inverse_square", 
         f = np.maximum(0.0, 1.0 - dist ** 2 / r2) if falloff == "quadratic" else r2 / (r2 + dist ** 2)
         out.append(np.sum(f * ct * st) * cell / np.pi)
     return np.array(out)
+
+
+class CreaseCase(NamedTuple):
+    frame: Frame
+    distance: np.ndarray   # per pixel: distance to the wall (floor pixels)
+    exact: np.ndarray      # per pixel: the exact visibility of a floor point at that distance
+    floor: np.ndarray      # floor pixels 0.01..1.5 from the wall: where errors are measured
+
+
+def crease_case(size=(160, 160), radius: float = 0.5) -> CreaseCase:
+    """The crease benchmark (algorithm.md 5b): a floor meeting a wall, seen from 1.2 above the
+    floor 2.5 in front of the wall; the exact value is the integrated cosine-weighted obscurance
+    with inverse-square falloff of ``radius``."""
+    cam = Camera(look_at((0, 1.2, -1.5), (0, 0.3, -4.0)), perspective(60, 1, 0.05, 100))
+    frame = crease_scene(-4.0).render(cam, size)
+    ty, tx = np.mgrid[0:size[1], 0:size[0]]
+    p = Projection(frame.projection).view_position(tx, ty, np.nan_to_num(frame.view_z), size)
+    inv = np.linalg.inv(cam.view)
+    distance = (p @ inv[:3, :3].T + inv[:3, 3])[..., 2] + 4.0
+    floor = (frame.object_id == 0) & (distance > 0.01) & (distance < 1.5)
+    table = np.geomspace(0.005, 1.6, 96)   # the integral is smooth in distance: interpolate
+    exact = 1.0 - np.interp(distance, table, crease_obscurance(table, radius, n=512))
+    return CreaseCase(frame, distance, exact, floor)

@@ -9,8 +9,6 @@ from lsao_gl.baselines import GTAOPass, HBAOPass, RayMarchReference
 from lsao_gl.projection import perspective
 from lsao_gl.references import raymarch_reference, raytraced_reference
 
-from test_analytic import crease_setup
-
 
 def run(ctx, cls, frame, **kw):
     h, w = frame.depth.shape
@@ -98,12 +96,10 @@ def test_baseline_plane(ctx, cls, kw, tilt):
 @pytest.mark.parametrize("cls, kw, bound", [(HBAOPass, dict(directions=16, steps=16), 0.02),
                                             (GTAOPass, dict(slices=8, steps=16), 0.06)], ids=["hbao", "gtao"])
 def test_baseline_crease(ctx, cls, kw, bound):
-    frame, distance, floor = crease_setup()
+    frame, distance, exact, floor = analytic.crease_case()
     v = run(ctx, cls, frame, radius=0.5, **kw)
-    table = np.geomspace(0.005, 1.6, 96)
-    exact = 1.0 - np.interp(distance[floor], table, analytic.crease_obscurance(table, 0.5, n=512))
     # measured: HBAO 0.006, GTAO 0.046 (its falloff blends horizons, an estimator of its own)
-    assert np.abs(v[floor] - exact).mean() < bound
+    assert np.abs(v - exact)[floor].mean() < bound
     bins = np.digitize(distance[floor], np.linspace(0.01, 1.5, 16))
     means = [v[floor][bins == i].mean() for i in range(1, 16)]
     assert all(a <= b + 2e-3 for a, b in zip(means, means[1:]))

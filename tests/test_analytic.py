@@ -52,17 +52,6 @@ def test_depth_only_grazing_darkening_is_bounded(ctx):
         assert v.min() >= 0.99
 
 
-def crease_setup(size=(160, 160)):
-    cam = analytic.Camera(analytic.look_at((0, 1.2, -1.5), (0, 0.3, -4.0)), perspective(60, 1, 0.05, 100))
-    frame = analytic.crease_scene(-4.0).render(cam, size)
-    ty, tx = np.mgrid[0:size[1], 0:size[0]]
-    p = lsao_gl.Projection(frame.projection).view_position(tx, ty, np.nan_to_num(frame.view_z), size)
-    inv = np.linalg.inv(cam.view)
-    distance = (p @ inv[:3, :3].T + inv[:3, 3])[..., 2] + 4.0
-    floor = (frame.object_id == 0) & (distance > 0.01) & (distance < 1.5)
-    return frame, distance, floor
-
-
 # Measured mean |V - exact| on floor pixels 0.01..1.5 from the wall (160x160, K = 16, R = 0.5,
 # stack capacity 16); the bounds leave ~15 % headroom. Normals: given ("n") or from depth ("d").
 CREASE = [("paper", "largest", "d", 0.0356), ("paper", "stack", "d", 0.0067),
@@ -72,22 +61,21 @@ CREASE = [("paper", "largest", "d", 0.0356), ("paper", "stack", "d", 0.0067),
 
 
 def _crease_error(ctx, estimator, occluders, normals, capacity=16):
-    frame, distance, floor = crease_setup()
-    v = lsao_gl.ambient_obscurance(frame.depth, frame.projection, normals=frame.normals if normals == "n" else None,
-                                   radius=0.5, estimator=estimator, occluders=occluders, stack_capacity=capacity,
-                                   ctx=ctx)
-    table = np.geomspace(0.005, 1.6, 96)   # the integral is smooth in distance: interpolate
-    exact = 1.0 - np.interp(distance[floor], table, analytic.crease_obscurance(table, 0.5, n=512))
-    return v, floor, distance, np.abs(v[floor] - exact).mean()
+    case = analytic.crease_case()
+    v = lsao_gl.ambient_obscurance(case.frame.depth, case.frame.projection,
+                                   normals=case.frame.normals if normals == "n" else None, radius=0.5,
+                                   estimator=estimator, occluders=occluders, stack_capacity=capacity, ctx=ctx)
+    return v, case, np.abs(v - case.exact)[case.floor].mean()
 
 
 @pytest.mark.parametrize("estimator, occluders, normals, measured", CREASE,
                          ids=[f"{e}-{o}-{n}" for e, o, n, _ in CREASE])
 def test_crease_matches_integrated_obscurance(ctx, estimator, occluders, normals, measured):
-    v, floor, distance, error = _crease_error(ctx, estimator, occluders, normals)
+    v, case, error = _crease_error(ctx, estimator, occluders, normals)
     assert error < measured * 1.15
     # Visibility falls monotonically toward the crease (means over distance bins).
-    bins = np.digitize(distance[floor], np.linspace(0.01, 1.5, 16))
+    floor = case.floor
+    bins = np.digitize(case.distance[floor], np.linspace(0.01, 1.5, 16))
     means = [v[floor][bins == i].mean() for i in range(1, 16)]
     assert all(a <= b + 1e-4 for a, b in zip(means, means[1:]))
     assert means[0] < 0.75
@@ -97,12 +85,12 @@ def test_default_mode_meets_the_crease_target(ctx):
     # The target: <= 0.02 in the default mode with K = 16, normals from depth.
     default = lsao_gl.Settings()
     assert (default.estimator, default.occluders, default.directions) == ("cosine", "stack", 16)
-    assert _crease_error(ctx, "cosine", "stack", "d")[3] <= 0.02
+    assert _crease_error(ctx, "cosine", "stack", "d")[2] <= 0.02
 
 
 def test_crease_error_stays_as_capacity_grows(ctx):
     # Planes are one polyline entry each: the crease fits any capacity, so the error stays.
-    errors = [_crease_error(ctx, "cosine", "stack", "d", c)[3] for c in (4, 16, 64)]
+    errors = [_crease_error(ctx, "cosine", "stack", "d", c)[2] for c in (4, 16, 64)]
     assert errors[0] >= errors[1] - 1e-4 and abs(errors[1] - errors[2]) < 1e-4
     # measured 0.0122 / 0.0114 / 0.0114
 

@@ -36,8 +36,7 @@ def test_near_far_ratio(ctx, ratio):
 
 def test_geometry_far_away_scales(ctx):
     """The crease scaled by 1000 (wall at 4000 units, radius 500) gives the same AO."""
-    from test_analytic import crease_setup
-    frame, _, floor = crease_setup((96, 96))
+    frame, _, _, floor = analytic.crease_case((96, 96))
     a = lsao_gl.ambient_obscurance(frame.depth, frame.projection, normals=frame.normals, radius=0.5, ctx=ctx)
     lin = np.where(np.isnan(frame.view_z), np.inf, -frame.view_z * 1000.0).astype(np.float32)
     b = lsao_gl.ambient_obscurance(lin, frame.projection, normals=frame.normals, linear_depth=True, radius=500.0,
