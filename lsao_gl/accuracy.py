@@ -4,7 +4,6 @@ march (the algorithm's own error) and rays against the real triangles (adds what
 cannot see). Writes tables, error-vs-time plots and side-by-side images."""
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,12 +15,12 @@ from .baselines import GTAOPass, HBAOPass, RayMarchReference
 from .bench import _machine, _table
 from .context import create_context
 from .gbuffer import GBuffer, SceneBuffers
+from .frontier import budgets_lost, errors, frontier, time_to_reach
 from .lsao_pass import LSAOPass
 from .references import raytraced_reference
-from .scene import Camera, courtyard, load_scene
-from .scene.mesh import Scene
+from .scene import Camera, courtyard
+from .scene.report_scenes import report_scenes
 
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "scenes"
 LSAO_GRID = [dict(directions=k) for k in (4, 8, 12, 16, 24, 32, 64)] + [
     dict(directions=16, line_spacing=2.0), dict(directions=16, sample_spacing=2),
     dict(directions=32, line_spacing=2.0, sample_spacing=2),
@@ -47,68 +46,6 @@ PAPER_BUDGET = 1.5   # the issue's target: 40 % less error than the paper mode w
 IMAGE_SETTINGS = {"LSAO": dict(directions=16), "HBAO": dict(directions=8, steps=8), "GTAO": dict(slices=4, steps=8),
                   "LSAO paper": dict(directions=16, estimator="paper", occluders="largest")}
 REFERENCE_RAYS = dict(azimuths=32, elevations=16, steps=96)
-
-
-def _crease_stairs() -> Scene:
-    import trimesh.creation as tc
-    parts = [(m.vertices, m.faces, None, None) for m in (
-        tc.box(extents=(12, 0.2, 12), transform=_t(0, -0.1, 0)), tc.box(extents=(12, 6, 0.3), transform=_t(0, 3, -6)),
-        tc.box(extents=(0.3, 6, 12), transform=_t(-6, 3, 0)))]
-    for i in range(6):
-        parts.append((*_mesh(tc.box(extents=(4, 0.3 * (i + 1), 0.6), transform=_t(2.5, 0.15 * (i + 1), -2 - 0.6 * i))),
-                      None, None))
-    return Scene.from_meshes(parts, name="crease_stairs")
-
-
-def _bunny_on_plane() -> Scene | None:
-    path = SHARED / "bunny.obj"
-    if not path.exists():
-        return None
-    bunny = load_scene(path)
-    lo, hi = bunny.bounds
-    size = float(np.max(hi - lo))
-    import trimesh.creation as tc
-    ground = tc.box(extents=(size * 4, size * 0.02, size * 4), transform=_t((lo[0] + hi[0]) / 2, lo[1] - size * 0.01,
-                                                                            (lo[2] + hi[2]) / 2))
-    parts = [(bunny.positions.reshape(-1, 3), np.arange(len(bunny.positions)).reshape(-1, 3), None, bunny.normals),
-             (ground.vertices, ground.faces, None, None)]
-    return Scene.from_meshes(parts, name="bunny_on_plane")
-
-
-def _t(x, y, z):
-    m = np.eye(4)
-    m[:3, 3] = (x, y, z)
-    return m
-
-
-def _mesh(m):
-    return m.vertices, m.faces
-
-
-def scenes() -> list:
-    """(name, scene, camera) of the report's scenes; shared ones are left out when absent."""
-    out = []
-    yard = courtyard()
-    cam = Camera.framing(yard.bounds, yaw=30, pitch=25)
-    cam.zoom(0.65)
-    out.append(("courtyard", yard, cam))
-    bunny = _bunny_on_plane()
-    if bunny is not None:
-        lo, hi = bunny.bounds
-        cam = Camera.framing(bunny.bounds, yaw=20, pitch=20)
-        cam.zoom(0.35)
-        out.append(("bunny_on_plane", bunny, cam))
-    cornell = SHARED / "CornellBox-Original.obj"
-    if cornell.exists():
-        box = load_scene(cornell)
-        cam = Camera.framing(box.bounds, yaw=0, pitch=0)
-        cam.zoom(0.8)
-        out.append(("cornell_box", box, cam))
-    stairs = _crease_stairs()
-    cam = Camera.framing(stairs.bounds, yaw=35, pitch=30)
-    cam.zoom(0.6)
-    out.append(("crease_stairs", stairs, cam))
-    return out
 
 
 @dataclass
@@ -173,54 +110,6 @@ class Harness:
             return ref.read()
 
 
-def errors(v, ref, mask) -> dict:
-    d = np.abs(v - ref)[mask]
-    return {"mae": float(d.mean()), "rmse": float(np.sqrt((d * d).mean())), "p99": float(np.percentile(d, 99))}
-
-
-def frontier(points):
-    """Pareto frontier (time ascending, error strictly falling) of (time, error) points."""
-    best, out = math.inf, []
-    for t, e in sorted(points):
-        if e < best:
-            out.append((t, e))
-            best = e
-    return out
-
-
-def time_to_reach(points, target: float):
-    """Interpolated (log-log) time at which a method's frontier first reaches ``target``
-    error; None if it never does."""
-    f = frontier(points)
-    if not f or f[-1][1] > target:
-        return None
-    if f[0][1] <= target:
-        return f[0][0]
-    for (t0, e0), (t1, e1) in zip(f, f[1:]):
-        if e1 <= target < e0:
-            a = (math.log(target) - math.log(e0)) / (math.log(e1) - math.log(e0))
-            return math.exp(math.log(t0) + a * (math.log(t1) - math.log(t0)))
-    return None
-
-
-def best_within(points, budget: float):
-    """Lowest error among (time, error) points that take at most ``budget``; None if none."""
-    inside = [e for t, e in points if t <= budget]
-    return min(inside) if inside else None
-
-
-def budgets_lost(points, others):
-    """Time budgets that both point sets reach at which ``points`` is not strictly better:
-    [(budget, own best, other best)], checked at every time either set has a point."""
-    start = max(min(t for t, _ in points), min(t for t, _ in others))
-    lost = []
-    for budget in sorted({t for t, _ in points + others if t >= start}):
-        own, other = best_within(points, budget), best_within(others, budget)
-        if own >= other:
-            lost.append((budget, own, other))
-    return lost
-
-
 def _label(settings) -> str:
     short = {"directions": "K", "steps": "S", "slices": "sl", "line_spacing": "ls", "sample_spacing": "ss",
              "stack_capacity": "cap", "estimator": "", "occluders": ""}
@@ -246,7 +135,7 @@ def run_accuracy(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
         grids = {m: g for m, g in grids.items() if m in ("LSAO", "LSAO paper", "HBAO", "GTAO")}
         grids["LSAO"] = (LSAOPass, [dict(directions=4), HEADLINE, dict(directions=32)])
         grids["LSAO paper"] = (LSAOPass, [dict(directions=16, estimator="paper", occluders="largest")])
-    scene_list = scenes()[:1] if quick else scenes()
+    scene_list = report_scenes()[:1] if quick else report_scenes()
     has_embree = True
     try:
         import embreex  # noqa: F401

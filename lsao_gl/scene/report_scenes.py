@@ -1,0 +1,86 @@
+"""The accuracy report's scenes: the built-in courtyard, a bunny on a plane and the Cornell box
+from ../shared/scenes (left out when absent), and a crease-and-stairs test built in code; each
+with the camera the report uses."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .camera import Camera
+from .courtyard import courtyard
+from .mesh import Scene, load_scene
+
+
+def _shared_scenes() -> Path:
+    """../shared/scenes beside the checkout (source tree), or beside the working directory
+    (an installed package run from the checkout)."""
+    for root in (Path(__file__).resolve().parents[3], Path.cwd().resolve().parent):
+        if (root / "shared" / "scenes").is_dir():
+            return root / "shared" / "scenes"
+    return Path(__file__).resolve().parents[3] / "shared" / "scenes"
+
+
+SHARED = _shared_scenes()
+
+
+def _crease_stairs() -> Scene:
+    import trimesh.creation as tc
+    parts = [(m.vertices, m.faces, None, None) for m in (
+        tc.box(extents=(12, 0.2, 12), transform=_t(0, -0.1, 0)), tc.box(extents=(12, 6, 0.3), transform=_t(0, 3, -6)),
+        tc.box(extents=(0.3, 6, 12), transform=_t(-6, 3, 0)))]
+    for i in range(6):
+        parts.append((*_mesh(tc.box(extents=(4, 0.3 * (i + 1), 0.6), transform=_t(2.5, 0.15 * (i + 1), -2 - 0.6 * i))),
+                      None, None))
+    return Scene.from_meshes(parts, name="crease_stairs")
+
+
+def _bunny_on_plane() -> Scene | None:
+    path = SHARED / "bunny.obj"
+    if not path.exists():
+        return None
+    bunny = load_scene(path)
+    lo, hi = bunny.bounds
+    size = float(np.max(hi - lo))
+    import trimesh.creation as tc
+    ground = tc.box(extents=(size * 4, size * 0.02, size * 4), transform=_t((lo[0] + hi[0]) / 2, lo[1] - size * 0.01,
+                                                                            (lo[2] + hi[2]) / 2))
+    parts = [(bunny.positions.reshape(-1, 3), np.arange(len(bunny.positions)).reshape(-1, 3), None, bunny.normals),
+             (ground.vertices, ground.faces, None, None)]
+    return Scene.from_meshes(parts, name="bunny_on_plane")
+
+
+def _t(x, y, z):
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m
+
+
+def _mesh(m):
+    return m.vertices, m.faces
+
+
+def report_scenes() -> list:
+    """(name, scene, camera) of the report's scenes; shared ones are left out when absent."""
+    out = []
+    yard = courtyard()
+    cam = Camera.framing(yard.bounds, yaw=30, pitch=25)
+    cam.zoom(0.65)
+    out.append(("courtyard", yard, cam))
+    bunny = _bunny_on_plane()
+    if bunny is not None:
+        lo, hi = bunny.bounds
+        cam = Camera.framing(bunny.bounds, yaw=20, pitch=20)
+        cam.zoom(0.35)
+        out.append(("bunny_on_plane", bunny, cam))
+    cornell = SHARED / "CornellBox-Original.obj"
+    if cornell.exists():
+        box = load_scene(cornell)
+        cam = Camera.framing(box.bounds, yaw=0, pitch=0)
+        cam.zoom(0.8)
+        out.append(("cornell_box", box, cam))
+    stairs = _crease_stairs()
+    cam = Camera.framing(stairs.bounds, yaw=35, pitch=30)
+    cam.zoom(0.6)
+    out.append(("crease_stairs", stairs, cam))
+    return out
