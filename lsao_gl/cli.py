@@ -39,12 +39,14 @@ def _add_pass_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--stack-capacity", type=int, default=16,
                    help="polyline vertices (stack) or occluders (largest) kept per line (default 16)")
     g.add_argument("--estimator", choices=("paper", "horizon", "cosine"), default="cosine",
-                   help="paper (depth only, fixed tangent), horizon (sin h - sin t) or cosine (default: GTAO's slice integral)")
+                   help="paper (depth only, fixed tangent), horizon (sin h - sin t) or cosine "
+                        "(default: GTAO's slice integral)")
     g.add_argument("--occluders", choices=("largest", "stack"), default="stack",
                    help="largest occluder per line (the paper, O(1)) or walk the line's polyline (default)")
     g.add_argument("--guard-band", type=int, default=None,
                    help="texels per side rendered beyond the image (default: 10%% of the smaller side)")
-    g.add_argument("--no-normals", action="store_true", help="depth only (the paper's fixed tangent)")
+    g.add_argument("--no-normals", action="store_true",
+                   help="ignore the G-buffer's normals: the pass reconstructs them from depth")
 
 
 def _settings(args) -> dict:
