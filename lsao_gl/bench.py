@@ -138,7 +138,8 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         f"Timer: {bench.timer} ({'timer queries' if bench.timer == 'gpu' else 'perf_counter around dispatch + glFinish; llvmpipe runs compute synchronously'}).",
         f"Scene: the built-in analytic demo (floor, wall, box, sphere, pillar), K = 16, radius {RADIUS} unless stated, "
         f"line and sample spacing 1, depth only. The first four sections time the paper's algorithm (estimator "
-        f"`paper`, occluders `largest`); the last prices each knob. Median (min) of {repeats} runs after one "
+        f"`paper`, occluders `largest`; the resolution and radius tables give the default mode's times "
+        f"beside it); the last prices each knob. Median (min) of {repeats} runs after one "
         f"warm-up, ms.",
         "",
         "## Stages by resolution",
