@@ -138,8 +138,9 @@ def test_pass_lifetime(ctx, demo_frame):
     depth.release()
 
 
-def test_presets_are_valid_and_ordered_by_cost(ctx):
-    # Each preset runs; cheaper presets do less sweep work (lines x samples x orientations).
+def test_presets_run_and_are_ordered_by_work(ctx):
+    # Each preset runs; lower presets sweep fewer samples (orientations / (line x sample
+    # spacing)). Their measured prices are in docs/accuracy.md, not asserted here.
     frame = analytic.demo_scene().render(analytic.default_camera((64, 48)), (64, 48))
     work = {}
     for name in ("low", "medium", "high", "ultra", "paper"):

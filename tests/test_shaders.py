@@ -1,6 +1,7 @@
+import numpy as np
 import pytest
 
-from lsao_gl.shaders import ShaderError, ShaderLibrary, expand
+from lsao_gl.shaders import ShaderError, ShaderLibrary, expand, shader_dir
 
 
 def _write(tmp_path, files):
@@ -74,8 +75,6 @@ void main() {
 def test_float_estimated_floor_division_is_exact(ctx, tmp_path):
     # floor_div_near replaces integer division in the gather; it must agree with Python's
     # floor division wherever |a / b| < 2^21, including exact multiples and their neighbours.
-    import numpy as np
-    from lsao_gl.shaders import shader_dir
     rng = np.random.default_rng(7)
     b = np.concatenate([np.arange(1, 9), [65536, 98304, 65536 * 8], rng.integers(1, 1 << 19, 200)])
     q = rng.integers(-(1 << 21) + 1, 1 << 21, (len(b), 8))
@@ -88,8 +87,7 @@ def test_float_estimated_floor_division_is_exact(ctx, tmp_path):
     cases = np.zeros((int(keep.sum()), 4), np.int32)
     cases[:, 0], cases[:, 1] = a[keep], bb[keep]
     (tmp_path / "t.comp").write_text(FLOOR_DIV)
-    for name in ("common.glsl",):
-        (tmp_path / name).write_text((shader_dir() / name).read_text())
+    (tmp_path / "common.glsl").write_text((shader_dir() / "common.glsl").read_text())
     lib = ShaderLibrary(ctx, tmp_path)
     buf = ctx.buffer(cases.tobytes())
     try:
