@@ -18,6 +18,8 @@ CASES = [
     dict(estimator="paper", occluders="largest"),
     dict(estimator="paper", occluders="stack"),
     dict(estimator="horizon", occluders="largest"),
+    dict(estimator="horizon", occluders="stack"),
+    dict(falloff="quadratic", radius=0.3, stack_capacity=4),   # the far-hit cap at finite support
     dict(estimator="cosine", occluders="largest"),
     dict(estimator="cosine", occluders="stack", stack_capacity=8),
 ]
