@@ -254,3 +254,31 @@ def test_bench_quick_runs(tmp_path, ctx, capsys):
     assert errors == ""
     assert printed.startswith(f"wrote {out}: ") and "Stages by resolution" in printed
     assert "|" not in printed and len(printed.splitlines()) < 12
+
+
+def test_bench_spokes_quick(tmp_path, ctx, capsys):
+    """``lsao bench spokes --quick --out``: the report's tables and the README's crop, and the
+    figures say what the sets do: the default's spokes far below one set of the same K."""
+    from PIL import Image
+
+    from lsao_gl.bench.spokes_report import CONFIGS, CROP, CROP_SCALE
+
+    out = tmp_path / "spokes.md"
+    assert cli.main(["bench", "spokes", "--quick", "--repeats", "1", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert printed_summary(capsys, out)
+    rows = [line.strip("| ").split(" | ") for line in text.splitlines()
+            if line.startswith("| ") and not line.startswith("| settings")]
+    spokes = {row[0]: float(row[3]) for row in rows if len(row) == 8}       # the spoke table
+    times = {row[0]: float(row[-1]) for row in rows if len(row) == 10}      # the stage table
+    assert set(spokes) == set(times) == {label for label, _ in CONFIGS}
+    assert spokes["default: K = 8 in 2x2 sets"] < spokes["K = 8, one set"] / 4
+    assert spokes["default: K = 8 in 2x2 sets"] <= 0.005
+    image = Image.open(tmp_path / "images" / "spokes_top_down.png")
+    left, top, right, bottom = CROP
+    assert image.size[0] == 2 * (right - left) * CROP_SCALE + 8 and image.size[1] == (bottom - top) * CROP_SCALE + 20
+
+
+def printed_summary(capsys, out) -> bool:
+    printed, errors = capsys.readouterr()
+    return errors == "" and printed.startswith(f"wrote {out}: ") and "|" not in printed

@@ -1,4 +1,4 @@
-"""``lsao bench``: timing tables, the accuracy report and the temporal-stability report."""
+"""``lsao bench``: timing tables, the accuracy, temporal-stability, spokes, lighting and GPU reports."""
 from __future__ import annotations
 
 import contextlib
@@ -27,6 +27,10 @@ def _run(args) -> int:
     if args.what == "stability":
         from .stability import run_stability
         return run_stability(out=args.out)
+    if args.what == "spokes":
+        from .spokes_report import IMAGE_NAME, run_spokes
+        image = None if args.out is None else Path(args.out).parent / "images" / IMAGE_NAME
+        return run_spokes(out=args.out, image=image, repeats=args.repeats, quick=args.quick)
     if args.what == "lighting":
         from .lighting import run_lighting
         return run_lighting(out=args.out or Path("docs/lighting.md"), repeats=args.repeats, quick=args.quick)
@@ -57,11 +61,13 @@ def _sizes(text: str) -> tuple:
 def add_parser(sub) -> None:
     """The ``bench`` subcommand of ``lsao``."""
     b = sub.add_parser("bench", help="benchmarks: per-stage timings, or (bench accuracy) error against time")
-    b.add_argument("what", nargs="?", choices=("timing", "accuracy", "stability", "lighting", "gpu"), default="timing",
+    b.add_argument("what", nargs="?", choices=("timing", "accuracy", "stability", "spokes", "lighting", "gpu"), default="timing",
                    help="timing (default): stages, resolutions, radius, sky; gpu: every compared method's frame "
                         "time at 1920x1080 and 3840x2160 (timer queries read a frame later; writes docs/gpu.md); "
                         "lighting: the pass's lighting options; accuracy: LSAO vs XeGTAO, HBAO+ and the baselines "
-                        "against references, with plots; stability: frame-to-frame change of a moving camera")
+                        "against references, with plots; stability: frame-to-frame change of a moving camera; "
+                        "spokes: spoke amplitude, specks and stage times of one direction set against the "
+                        "interleaved sets, per preset (with --out, also draws images/spokes_top_down.png beside it)")
     b.add_argument("--out", type=Path, default=None,
                    help="write the report (markdown) here and print only a summary (default: print the report; "
                         "accuracy writes docs/accuracy.md)")

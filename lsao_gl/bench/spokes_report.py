@@ -1,0 +1,150 @@
+"""``lsao bench spokes``: what the interleaved direction sets buy and what they cost.
+
+For one set of K directions and for the sets at each preset: the spoke amplitude of a sphere on
+a floor seen from above (:mod:`lsao_gl.testing.spokes`), the dark specks of the courtyard seen
+from above (:mod:`lsao_gl.testing.specks`), and the time of every stage at 1280x720, the runs of
+all settings alternating so that load on a shared machine slows them alike. It also draws the
+top-down courtyard crop, one set of K = 16 beside the default, for the README."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..context import create_context
+from ..functional import ambient_obscurance
+from ..settings import PRESETS, Settings, make_settings
+from ..testing.specks import dark_specks
+from ..testing.spokes import sphere_on_floor, spoke_amplitude
+from .benchmark import RADIUS, _Bench
+from .tables import machine_description, markdown_table
+
+BEFORE = dict(directions=16, interleave=1)     # the default before the sets
+CONFIGS = [("K = 16, one set (the default before the sets)", BEFORE),
+           ("K = 8, one set", dict(directions=8, interleave=1)),
+           ("default: K = 8 in 2x2 sets", {}),
+           ("K = 16 in 2x2 sets", dict(directions=16)),
+           *((f"preset {name}", dict(settings=Settings.preset(name))) for name in PRESETS)]
+STAGES = ("linearize", "normals", "slopes", "sweep_state", "sweep", "gather", "reconstruct", "total")
+TIMING_SIZE, QUICK_TIMING_SIZE = (1280, 720), (320, 180)
+TOP_DOWN = dict(yaw=30, pitch=80, fov_y=50)    # `lsao render --demo --pitch 80`
+TOP_DOWN_SIZE = (960, 540)                     # the CLI's default size
+IMAGE_NAME = "spokes_top_down.png"
+CROP = (440, 230, 700, 420)                    # (left, top, right, bottom): the fountain, a ball, the steps
+CROP_SCALE = 2                                 # each pixel drawn as 2x2, so single-pixel defects show
+
+
+def _settings(config: dict) -> Settings:
+    config = dict(config)
+    return make_settings(config.pop("settings", None), **config)
+
+
+def spoke_rows(ctx, size: int = 256) -> list:
+    """[label, amplitude, a_K, a_2K, worst harmonic, ring obscurance] per configuration."""
+    scene = sphere_on_floor(size=size, silhouette=size / 8)
+    f = scene.frame
+    rows = []
+    for label, config in CONFIGS:
+        s = _settings(config)
+        v = ambient_obscurance(f.depth, f.projection, normals=f.normals, ctx=ctx, settings=s)
+        sp = spoke_amplitude(v, scene, s.directions)
+        rows.append([label, s.directions, s.interleave, f"{sp.amplitude:.4f}", f"{sp.harmonic_k:.4f}",
+                     f"{sp.harmonic_2k:.4f}", f"{sp.worst_harmonic:.4f}", f"{sp.obscurance:.3f}"])
+    return rows
+
+
+def top_down_courtyard(ctx, configs: list, size=TOP_DOWN_SIZE) -> list:
+    """AO (H, W, row 0 = top) and the output's view depth of the courtyard seen from above, per
+    settings in ``configs``, as ``lsao render --demo --mode ao --pitch 80`` draws it."""
+    from ..render import Camera, courtyard
+    from ..render.renderer import Renderer
+
+    yard = courtyard()
+    camera = Camera.for_scene(yard, **TOP_DOWN)
+    camera.zoom(0.65)
+    guard = round(0.1 * min(size))
+    out = []
+    for config in configs:
+        s = _settings(config).replace(radius=yard.default_radius, guard_band=guard)
+        renderer = Renderer(ctx, yard, size, settings=s)
+        try:
+            renderer.render(camera, "ao")
+            v = renderer.ao.read()[::-1]
+            w, h = size
+            depth = np.frombuffer(renderer.gbuffer.view_depth.read(), np.float32).reshape(h + 2 * guard, w + 2 * guard)
+            out.append((v, depth[guard:guard + h, guard:guard + w][::-1]))
+        finally:
+            renderer.release()
+    return out
+
+
+def speck_counts(ctx, size=TOP_DOWN_SIZE) -> list:
+    return [int(dark_specks(v, z, margin=0.2).sum()) for v, z in top_down_courtyard(ctx, [c for _, c in CONFIGS], size)]
+
+
+def draw_panels(path: Path, panels: list, crop=CROP, scale: int = CROP_SCALE) -> None:
+    """Side-by-side crops of (label, V (H, W) row 0 = top), enlarged ``scale`` times without
+    smoothing, with their labels above."""
+    from PIL import Image, ImageDraw
+
+    left, top, right, bottom = crop
+    w, h, label_h, gap = (right - left) * scale, (bottom - top) * scale, 20, 8
+    sheet = Image.new("L", (len(panels) * w + (len(panels) - 1) * gap, h + label_h), 255)
+    draw = ImageDraw.Draw(sheet)
+    for i, (label, v) in enumerate(panels):
+        crop_v = np.clip(np.nan_to_num(v[top:bottom, left:right], nan=1.0), 0.0, 1.0)
+        tile = Image.fromarray(np.round(crop_v * 255).astype(np.uint8)).resize((w, h), Image.NEAREST)
+        sheet.paste(tile, (i * (w + gap), label_h))
+        draw.text((i * (w + gap) + 4, 4), label, fill=0)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    sheet.save(path)
+
+
+def stage_rows(ctx, repeats: int, size) -> list:
+    bench = _Bench(ctx, repeats)
+    times = bench.interleaved(size, [dict(settings=_settings(config), radius=RADIUS) for _, config in CONFIGS])
+    base = times[0]["total"][1]
+    return [[label, *(f"{t[k][1]:.1f}" if k in t else "-" for k in STAGES), f"{t['total'][1] / base:.2f}"]
+            for (label, _), t in zip(CONFIGS, times)]
+
+
+def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int = 3, quick: bool = False) -> int:
+    """Print (and write to ``out``) the report; draw the README's crop into ``image``."""
+    load = os.getloadavg()[0]
+    ctx = create_context()
+    spoke_size = 128 if quick else 256
+    speck_size = (320, 180) if quick else TOP_DOWN_SIZE
+    timing_size = QUICK_TIMING_SIZE if quick else TIMING_SIZE
+    spokes = spoke_rows(ctx, spoke_size)
+    specks = speck_counts(ctx, speck_size)
+    stages = stage_rows(ctx, 1 if quick else repeats, timing_size)
+    if image is not None:
+        (before, _), (after, _) = top_down_courtyard(ctx, [BEFORE, {}])
+        draw_panels(image, [("before: one set of K = 16 directions", before),
+                            ("after: K = 8 in 2x2 interleaved sets, reconstructed (the default)", after)])
+    text = "\n".join([
+        "# Spokes: one set of directions against interleaved sets", "",
+        f"Machine: {machine_description(ctx)}; load average {load:.1f} at the start.", "",
+        f"## Spoke amplitude ({spoke_size}x{spoke_size}, a sphere on a floor seen from straight above)", "",
+        "The truth is constant on every circle about the contact point; a_K and a_2K are V's angular harmonics at "
+        "K and 2K on circles from 1.1 to 2.6 silhouette radii (`lsao_gl.testing.spokes`), the amplitude their RMS "
+        "norm; the worst harmonic is the largest of orders 1..4K (what else remains). The tests' limit is 0.005.", "",
+        *markdown_table(["settings", "K", "sets n x n", "spoke amplitude", "a_K", "a_2K", "worst harmonic",
+                         "ring obscurance"], spokes), "",
+        f"## Dark specks (the courtyard from above, {speck_size[0]}x{speck_size[1]})", "",
+        "Pixels more than 0.2 darker than the second darkest adjacent pixel their depth continues to "
+        "(`lsao_gl.testing.specks`).", "",
+        *markdown_table(["settings", "specks"], [[label, n] for (label, _), n in zip(CONFIGS, specks)]), "",
+        f"## Time per stage ({timing_size[0]}x{timing_size[1]}, ms, fastest of {1 if quick else repeats})", "",
+        "The benchmark's analytic demo frame, depth only (normals reconstructed from depth), runs of all rows "
+        "alternating. On llvmpipe these are CPU times: compare the ratios (last column: total against one set of "
+        "K = 16). `slopes` (planes next to the sky) and `reconstruct` (the sets' merge) are the stages the sets "
+        "and the sky fix added.", "",
+        *markdown_table(["settings", *STAGES, "total / K = 16 one set"], stages), ""])
+    print(text)
+    if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text(text)
+        print(f"wrote {out}")
+    return 0
