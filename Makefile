@@ -14,8 +14,8 @@ $(STAMP): setup.cfg pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/lsao render --demo --out out/demo_lit.png --out out/demo.exr
-	$(BIN)/lsao render --demo --mode ao --out out/demo_ao.png
+	$(BIN)/lsao render --demo --zoom 0.75 --out out/demo_lit.png --out out/demo.exr
+	$(BIN)/lsao render --demo --zoom 0.75 --mode ao --out out/demo_ao.png
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -193,16 +193,16 @@ def test_courtyard_arches_are_closed_surfaces():
 # ---- dark specks on faces one pixel wide -----------------------------------------------------
 
 def test_no_dark_specks_on_one_pixel_faces_top_down(ctx):
-    """The courtyard from above (as ``lsao render --demo --pitch 80``): the fountain's rim and
+    """The courtyard from above (bench.spokes_report.top_down_camera): the fountain's rim and
     the steps' risers show as faces one pixel wide, whose own direction set alone can come out
     near black; no pixel may stay far darker than the surface around it."""
     from lsao_gl.bench.accuracy import Harness
-    from lsao_gl.render import Camera, courtyard
+    from lsao_gl.bench.spokes_report import top_down_camera
+    from lsao_gl.render import courtyard
     from lsao_gl.testing.specks import dark_specks
 
     yard = courtyard()
-    camera = Camera.for_scene(yard, yaw=30, pitch=80, fov_y=50)
-    camera.zoom(0.65)
+    camera = top_down_camera(yard)
     size, guard = (960, 540), 54          # the CLI's default size and guard band: specks are single pixels
     harness = Harness(ctx, size, guard, 1)
     frame = harness.frame(yard, camera)

@@ -108,8 +108,7 @@ def test_camera_frames_the_objects_and_keeps_the_ground_in_depth_range():
     ball = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
     plane = trimesh.Trimesh([[-200, -1, -200], [200, -1, -200], [200, -1, 200], [-200, -1, 200]], [[0, 1, 2], [0, 2, 3]])
     scene = Scene.from_meshes([(ball.vertices, ball.faces, None, None), (plane.vertices, plane.faces, None, None)])
-    camera = Camera.for_scene(scene)
-    camera.zoom(0.65)
+    camera = Camera.for_scene(scene, 16 / 9)
     clip = camera.projection(16 / 9) @ camera.view() @ np.r_[np.zeros(3), 1.0]
     assert abs(clip[0] / clip[3]) < 0.01 and abs(clip[1] / clip[3]) < 0.01 and abs(clip[2] / clip[3]) < 1   # ball centred
     near, far = camera.clip_range()
@@ -166,3 +165,22 @@ def test_courtyard_and_framing():
     clip = (camera.projection(16 / 9) @ camera.view() @ np.c_[corners, np.ones(8)].T).T
     ndc = clip[:, :3] / clip[:, 3:]
     assert (np.abs(ndc[:, 1]) <= 1.0).all() and (np.abs(ndc[:, 2]) <= 1.0).all()   # all in view, in depth range
+
+
+@pytest.mark.parametrize("aspect", [16 / 9, 1.0, 0.5])
+@pytest.mark.parametrize("view", [dict(), dict(yaw=90, pitch=-30), dict(pitch=89), dict(orthographic=True)],
+                         ids=["default", "below", "top-down", "orthographic"])
+def test_fit_shows_a_tall_object_whole_and_fills_the_image(aspect, view):
+    """A tall thin object (Spot's proportions: the old 0.65 framing cut off its feet) fits
+    whole, and tightly: some vertex reaches the margin."""
+    from lsao_gl.render.camera import FIT_MARGIN
+
+    post = trimesh.creation.box(extents=(0.6, 2.5, 0.3))
+    scene = Scene.from_meshes([(post.vertices, post.faces, None, None)])
+    camera = Camera.for_scene(scene, aspect, **view)
+    corners = np.asarray(scene.positions)
+    clip = (camera.projection(aspect) @ camera.view() @ np.c_[corners, np.ones(len(corners))].T).T
+    ndc = clip[:, :3] / clip[:, 3:]
+    reach = np.abs(ndc[:, :2]).max()
+    assert reach <= 1.0 - FIT_MARGIN + 1e-6 and reach >= 1.0 - FIT_MARGIN - 1e-6
+    assert (np.abs(ndc[:, 2]) <= 1.0).all()

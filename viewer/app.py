@@ -92,9 +92,8 @@ class Viewer:
             except SceneError as exc:
                 self._say(str(exc), error=True)
         self.scene_name = name
-        self.camera = Camera.for_scene(scene)
-        self.camera.zoom(0.65)
         size = self.framebuffer_size()
+        self.camera = Camera.for_scene(scene, size[0] / max(size[1], 1))
         base = Settings.preset(preset) if preset else Settings()
         self.renderer = Renderer(self.ctx, scene, size, settings=base.replace(radius=scene.default_radius,
                                                                                guard_band=max(8, size[1] // 10)))
@@ -108,6 +107,11 @@ class Viewer:
             setter(self.window, fn)
 
     # ---- state -------------------------------------------------------------------------------
+
+    def _framed(self, scene) -> Camera:
+        """A camera fitting ``scene`` into the window, keeping the projection kind."""
+        w, h = self.framebuffer_size()
+        return Camera.for_scene(scene, w / h, orthographic=self.camera.orthographic)
 
     def framebuffer_size(self) -> tuple:
         w, h = self.glfw.get_framebuffer_size(self.window)
@@ -130,8 +134,7 @@ class Viewer:
         self.renderer.set_scene(scene)
         self.renderer.update(radius=scene.default_radius)
         self.scene_name = str(path)
-        self.camera = Camera.for_scene(scene, orthographic=self.camera.orthographic)
-        self.camera.zoom(0.65)
+        self.camera = self._framed(scene)
         self._say(f"opened {path} ({scene.triangle_count} triangles)")
         return True
 
@@ -271,8 +274,7 @@ class Viewer:
         elif key == glfw.KEY_TAB:
             self.fly = not self.fly
         elif key == glfw.KEY_R:
-            self.camera = Camera.for_scene(self.renderer.buffers.scene, orthographic=self.camera.orthographic)
-            self.camera.zoom(0.65)
+            self.camera = self._framed(self.renderer.buffers.scene)
         elif key == glfw.KEY_C:
             self.screenshot()
         elif key == glfw.KEY_H:

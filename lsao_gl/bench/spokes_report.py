@@ -28,7 +28,7 @@ CONFIGS = [("K = 16, one set (the default before the sets)", BEFORE),
            *((f"preset {name}", dict(settings=Settings.preset(name))) for name in PRESETS)]
 STAGES = ("linearize", "normals", "slopes", "sweep_state", "sweep", "gather", "reconstruct", "total")
 TIMING_SIZE, QUICK_TIMING_SIZE = (1280, 720), (320, 180)
-TOP_DOWN = dict(yaw=30, pitch=80, fov_y=50)    # `lsao render --demo --pitch 80`
+TOP_DOWN = dict(yaw=30, pitch=80, fov_y=50)
 TOP_DOWN_SIZE = (960, 540)                     # the CLI's default size
 IMAGE_NAME = "spokes_top_down.png"
 CROP = (440, 230, 700, 420)                    # (left, top, right, bottom): the fountain, a ball, the steps
@@ -56,13 +56,12 @@ def spoke_rows(ctx, size: int = 256) -> list:
 
 def top_down_courtyard(ctx, configs: list, size=TOP_DOWN_SIZE) -> list:
     """AO (H, W, row 0 = top) and the output's view depth of the courtyard seen from above, per
-    settings in ``configs``, as ``lsao render --demo --mode ao --pitch 80`` draws it."""
-    from ..render import Camera, courtyard
+    settings in ``configs`` (the camera: :func:`top_down_camera`)."""
+    from ..render import courtyard
     from ..render.renderer import Renderer
 
     yard = courtyard()
-    camera = Camera.for_scene(yard, **TOP_DOWN)
-    camera.zoom(0.65)
+    camera = top_down_camera(yard)
     guard = round(0.1 * min(size))
     out = []
     for config in configs:
@@ -77,6 +76,16 @@ def top_down_courtyard(ctx, configs: list, size=TOP_DOWN_SIZE) -> list:
         finally:
             renderer.release()
     return out
+
+
+def top_down_camera(yard):
+    """The courtyard from above: yaw 30, pitch 80, 0.65 of the bounding-sphere framing distance
+    (what ``lsao render --demo --pitch 80`` showed before cameras fitted the image)."""
+    from ..render import Camera
+
+    camera = Camera.framing(yard.object_bounds, depth_bounds=yard.bounds, **TOP_DOWN)
+    camera.zoom(0.65)
+    return camera
 
 
 def speck_counts(ctx, size=TOP_DOWN_SIZE) -> list:

@@ -9,6 +9,9 @@ import numpy as np
 
 from ..projection import look_at, orthographic, perspective
 
+FIT_MARGIN = 0.05      # of the half-width and half-height, left free around a fitted scene
+FIT_POINTS = 200_000   # vertices a scene is fitted by at most (every n-th beyond)
+
 
 @dataclass
 class Camera:
@@ -37,9 +40,47 @@ class Camera:
         return cls((lo + hi) / 2.0, distance, yaw, pitch, fov_y, orthographic, radius, clip)
 
     @classmethod
-    def for_scene(cls, scene, **kwargs) -> "Camera":
-        """:meth:`framing` of a scene: its objects framed, all of it within the depth range."""
-        return cls.framing(scene.object_bounds, depth_bounds=scene.bounds, **kwargs)
+    def fit(cls, points, aspect: float, yaw: float = 30.0, pitch: float = 25.0, fov_y: float = 50.0,
+            orthographic: bool = False, depth_bounds=None, margin: float = FIT_MARGIN) -> "Camera":
+        """A camera looking from ``yaw`` and ``pitch`` at ``points`` ((N, 3) world positions: a
+        mesh's vertices, a box's corners), as close as it can be with every point inside an
+        image of ``aspect`` (width / height), ``margin`` of the half-width and half-height left
+        free (trimesh's ``look_at``: the points' box centred in the camera's frame). The depth
+        range covers ``depth_bounds`` (default: the points' box)."""
+        from trimesh.scene.cameras import look_at as trimesh_look_at
+
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        camera = cls.framing(np.stack([points.min(axis=0), points.max(axis=0)]), yaw, pitch, fov_y, orthographic,
+                             depth_bounds)
+        forward = camera.forward()
+        right = np.cross(forward, (0.0, 1.0, 0.0))
+        right = right / np.linalg.norm(right) if np.linalg.norm(right) > 1e-9 else np.array([1.0, 0.0, 0.0])
+        rotation = np.eye(4)
+        rotation[:3, :3] = np.column_stack([right, np.cross(right, forward), -forward])   # camera -> world
+        tan_y = math.tan(math.radians(fov_y) / 2.0) * (1.0 - margin)
+        tan = np.array([tan_y * aspect, tan_y])
+        seen = points @ rotation[:3, :3]                       # in the camera's frame
+        centre = rotation[:3, :3] @ ((seen.min(axis=0) + seen.max(axis=0)) / 2.0)
+        if orthographic:
+            # the half-height is distance * tan(fov_y / 2) (see projection()): no perspective term
+            distance = float((np.abs(seen[:, :2] - (seen.min(axis=0) + seen.max(axis=0))[:2] / 2.0) / tan).max())
+        else:
+            eye = trimesh_look_at(points, np.degrees(2.0 * np.arctan(tan)), rotation=rotation)[:3, 3]
+            distance = float(np.dot(eye - centre, -forward))
+        camera.target, camera.distance = centre, max(distance, 1e-3 * camera.scene_radius)
+        return camera
+
+    @classmethod
+    def for_scene(cls, scene, aspect: float, **kwargs) -> "Camera":
+        """:meth:`fit` of a scene: the vertices within its objects' box (a large ground's far
+        corners left out) filling the image, all of it within the depth range."""
+        lo, hi = scene.object_bounds
+        slack = 1e-6 * max(float(np.linalg.norm(hi - lo)), 1e-30)
+        positions = np.asarray(scene.positions)
+        inside = positions[np.all((positions >= lo - slack) & (positions <= hi + slack), axis=1)]
+        step = max(1, len(inside) // FIT_POINTS)
+        return cls.fit(inside[::step] if len(inside) else np.stack([lo, hi]), aspect, depth_bounds=scene.bounds,
+                       **kwargs)
 
     def forward(self) -> np.ndarray:
         yaw, pitch = math.radians(self.yaw), math.radians(self.pitch)

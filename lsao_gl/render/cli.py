@@ -157,7 +157,8 @@ def _load(args, progress):
 def _camera(args, scene):
     from . import Camera
 
-    camera = Camera.for_scene(scene, yaw=args.yaw, pitch=args.pitch, fov_y=args.fov, orthographic=args.ortho)
+    camera = Camera.for_scene(scene, args.size[0] / args.size[1], yaw=args.yaw, pitch=args.pitch, fov_y=args.fov,
+                              orthographic=args.ortho)
     camera.zoom(args.zoom)
     return camera
 
@@ -254,8 +255,9 @@ def add_parser(sub) -> None:
     c.add_argument("--yaw", type=_number(), default=30.0, help="degrees about +y (default 30)")
     c.add_argument("--pitch", type=_number(-89.0, 89.0, unit=" degrees"), default=25.0,
                    help="degrees above the horizon, -89..89 (default 25)")
-    c.add_argument("--zoom", type=_number(0.0, low_open=True), default=0.65,
-                   help="distance as a fraction of the framing distance, > 0 (default 0.65; the distance stays "
+    c.add_argument("--zoom", type=_number(0.0, low_open=True), default=1.0,
+                   help="distance as a fraction of the distance that fits the scene's objects into the image, > 0 "
+                        "(default 1; the distance stays "
                         "within 0.001..100 scene radii)")
     c.add_argument("--fov", type=_number(0.0, 180.0, low_open=True, high_open=True, unit=" degrees"), default=50.0,
                    help="vertical field of view in degrees, 0 < fov < 180 (default 50; with --ortho it sets the "
