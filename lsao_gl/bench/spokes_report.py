@@ -2,9 +2,12 @@
 
 For one set of K directions and for the sets at each preset: the spoke amplitude of a sphere on
 a floor seen from above (:mod:`lsao_gl.testing.spokes`), the dark specks of the courtyard seen
-from above (:mod:`lsao_gl.testing.specks`), and the time of every stage at 1280x720, the runs of
-all settings alternating so that load on a shared machine slows them alike. It also draws the
-top-down courtyard crop, one set of K = 16 beside the default, for the README."""
+from above (:mod:`lsao_gl.testing.specks`), the frame-to-frame change of a camera moving one
+pixel per frame (:mod:`lsao_gl.bench.stability`), the mean error against the ray-traced and the
+screen-space references on the accuracy report's scenes, and the time of every stage at
+1280x720, the runs of all settings alternating so that load on a shared machine slows them
+alike. It also draws the top-down courtyard crop, one set of K = 16 beside the default, for the
+README."""
 from __future__ import annotations
 
 import os
@@ -25,6 +28,8 @@ CONFIGS = [("K = 16, one set (the default before the sets)", BEFORE),
            ("K = 8, one set", dict(directions=8, interleave=1)),
            ("default: K = 8 in 2x2 sets", {}),
            ("K = 16 in 2x2 sets", dict(directions=16)),
+           ("K = 28, one set", dict(directions=28, interleave=1)),
+           ("K = 32, one set", dict(directions=32, interleave=1)),
            *((f"preset {name}", dict(settings=Settings.preset(name))) for name in PRESETS)]
 STAGES = ("linearize", "normals", "slopes", "sweep_state", "sweep", "gather", "reconstruct", "total")
 TIMING_SIZE, QUICK_TIMING_SIZE = (1280, 720), (320, 180)
@@ -110,6 +115,52 @@ def draw_panels(path: Path, panels: list, crop=CROP, scale: int = CROP_SCALE) ->
     sheet.save(path)
 
 
+def stability_rows(ctx) -> list:
+    """[label, mean change, 99th percentile] of each configuration under a 1 px/frame camera."""
+    from ..lsao_pass import LSAOPass
+    from .stability import frame_to_frame_change, moving_frames
+
+    frames, proj = moving_frames()
+    rows = []
+    for label, config in CONFIGS:
+        r = frame_to_frame_change(ctx, LSAOPass, frames, proj, settings=_settings(config))
+        rows.append([label, f"{r['mean']:.4f}", f"{r['p99']:.4f}"])
+    return rows
+
+
+def error_rows(ctx, quick: bool = False, falloff: str = "inverse_square") -> tuple:
+    """(scene names, [label, MAE vs ray-traced / vs screen-space per scene]) of each
+    configuration on the accuracy report's scenes at its size (one scene, few rays when quick)."""
+    from ..lsao_pass import LSAOPass
+    from .accuracy import QUICK_SIZE
+    from .frontier import errors
+    from .harness import Harness
+    from .measurements import RT_RAYS
+    from .references import RayHits
+    from .report_scenes import report_scenes
+
+    size = QUICK_SIZE if quick else (320, 180)
+    harness = Harness(ctx, size, round(0.1 * min(size)), 1)
+    scenes = report_scenes()[:1] if quick else report_scenes()
+    table = {label: [] for label, _ in CONFIGS}
+    try:
+        for name, scene, camera in scenes:
+            frame = harness.frame(scene, camera)
+            try:
+                hits = RayHits(frame.triangles, frame.world_p, frame.world_n, rays=32 if quick else RT_RAYS, seed=0)
+                truths = (hits.visibility(frame.radius, falloff).reshape(size[1], size[0]),
+                          harness.screen_space_reference(frame, falloff=falloff,
+                                                         **(dict(azimuths=8, elevations=8, steps=48) if quick else {})))
+                for label, config in CONFIGS:
+                    v, _ = harness.run(LSAOPass, frame, settings=_settings(config), falloff=falloff)
+                    table[label].append("{:.4f} / {:.4f}".format(*(errors(v, t, frame.mask)["mae"] for t in truths)))
+            finally:
+                frame.release()
+    finally:
+        harness.release()
+    return [name for name, _, _ in scenes], [[label, *cells] for label, cells in table.items()]
+
+
 def stage_rows(ctx, repeats: int, size) -> list:
     bench = _Bench(ctx, repeats)
     times = bench.interleaved(size, [dict(settings=_settings(config), radius=RADIUS) for _, config in CONFIGS])
@@ -128,12 +179,14 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
     spokes = spoke_rows(ctx, spoke_size)
     specks = speck_counts(ctx, speck_size)
     stages = stage_rows(ctx, 1 if quick else repeats, timing_size)
+    stability = stability_rows(ctx)
+    scene_names, accuracy = error_rows(ctx, quick)
     if image is not None:
         (before, _), (after, _) = top_down_courtyard(ctx, [BEFORE, {}])
         draw_panels(image, [("before: one set of K = 16 directions", before),
                             ("after: K = 8 in 2x2 interleaved sets, reconstructed (the default)", after)])
     text = "\n".join([
-        "# Spokes: one set of directions against interleaved sets", "",
+        "# Direction sets: spokes, specks, stability, error and time", "",
         f"Machine: {machine_description(ctx)}; load average {load:.1f} at the start.", "",
         f"## Spoke amplitude ({spoke_size}x{spoke_size}, a sphere on a floor seen from straight above)", "",
         "The truth is constant on every circle about the contact point; a_K and a_2K are V's angular harmonics at "
@@ -145,6 +198,20 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
         "Pixels more than 0.2 darker than the second darkest adjacent pixel their depth continues to "
         "(`lsao_gl.testing.specks`).", "",
         *markdown_table(["settings", "specks"], [[label, n] for (label, _), n in zip(CONFIGS, specks)]), "",
+        "## Temporal stability (a camera moving one pixel per frame)", "",
+        "`lsao bench stability`'s measure ([stability.md](stability.md)): the analytic demo scene at 96x72, an "
+        "orthographic camera moving exactly one pixel per frame, mean and 99th percentile of |V(t+1)(x, y) - "
+        "V(t)(x + 1, y)| over static surfaces. The sets are fixed to the screen, so a surface moving one pixel is "
+        "seen by another set; one set of K directions at multiples of 45 degrees (K = 8) maps onto itself under "
+        "a whole-pixel move, which flatters it here.", "",
+        *markdown_table(["settings", "mean change", "99th percentile"], stability), "",
+        f"## Mean error against the references ({'128x72, one scene, few rays' if quick else '320x180'}, "
+        "inverse-square falloff)", "",
+        "MAE against the ray-traced / the screen-space reference (`lsao bench accuracy`'s truths, the same "
+        "G-buffer for all). These scenes are built of axis-aligned boxes, which one set of K = 16 (directions "
+        "along the axes) sees along its own lines; any set turned off the axes, as three of every four pixels' "
+        "are in 2x2 sets, loses that.", "",
+        *markdown_table(["settings", *scene_names], accuracy), "",
         f"## Time per stage ({timing_size[0]}x{timing_size[1]}, ms, fastest of {1 if quick else repeats})", "",
         "The benchmark's analytic demo frame, depth only (normals reconstructed from depth), runs of all rows "
         "alternating. On llvmpipe these are CPU times: compare the ratios (last column: total against one set of "
