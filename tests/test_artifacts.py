@@ -192,29 +192,35 @@ def test_courtyard_arches_are_closed_surfaces():
 
 # ---- dark specks on faces one pixel wide -----------------------------------------------------
 
-def test_no_dark_specks_on_one_pixel_faces_top_down(ctx):
-    """The courtyard from above (bench.spokes_report.top_down_camera): the fountain's rim and
-    the steps' risers show as faces one pixel wide, whose own direction set alone can come out
-    near black; no pixel may stay far darker than the surface around it."""
+def test_the_sets_add_no_dark_specks_top_down(ctx):
+    """The courtyard from above (bench.spokes_report.top_down_camera) at the CLI's default size:
+    the fountain's rim and the steps' risers show as faces one pixel wide. Judged against the
+    ray-traced truth (which has dark one-pixel faces of its own), the interleaved default adds
+    no more isolated too-dark pixels than one set of K = 16 (measured: 2 and 3)."""
     from lsao_gl.bench.accuracy import Harness
+    from lsao_gl.bench.references import RayHits
     from lsao_gl.bench.spokes_report import top_down_camera
     from lsao_gl.render import courtyard
-    from lsao_gl.testing.specks import dark_specks
+    from lsao_gl.testing.specks import dark_specks, error_specks
 
     yard = courtyard()
-    camera = top_down_camera(yard)
     size, guard = (960, 540), 54          # the CLI's default size and guard band: specks are single pixels
     harness = Harness(ctx, size, guard, 1)
-    frame = harness.frame(yard, camera)
+    frame = harness.frame(yard, top_down_camera(yard))
+    w, h = size
     try:
-        v, _ = harness.run(LSAOPass, frame, radius=yard.default_radius)
-        w, h = size
+        sets, _ = harness.run(LSAOPass, frame, radius=yard.default_radius)
+        one_set, _ = harness.run(LSAOPass, frame, radius=yard.default_radius, directions=16, interleave=1)
         depth = np.frombuffer(frame.depth.read(), np.float32).reshape(h + 2 * guard, w + 2 * guard)
+        depth = depth[guard:guard + h, guard:guard + w]
+        truth = RayHits(frame.triangles, frame.world_p, frame.world_n, rays=128, seed=0).visibility(
+            frame.radius, "inverse_square").reshape(h, w)
     finally:
-        frame.depth.release()
-        frame.normals.release()
-    specks = dark_specks(v, depth[guard:guard + h, guard:guard + w], margin=0.2)
-    assert specks.sum() == 0, list(zip(*np.nonzero(specks)))     # 6 before the reconstruction's floor
+        frame.release()
+        harness.release()
+    assert dark_specks(truth, depth, margin=0.2).sum() > 10      # the truth's own one-pixel dark faces
+    too_dark = error_specks(sets, truth, depth)[0]
+    assert too_dark.sum() <= error_specks(one_set, truth, depth)[0].sum(), list(zip(*np.nonzero(too_dark)))
 
 
 def test_the_speck_metric_sees_a_dot_and_not_a_crease():

@@ -273,7 +273,7 @@ def test_bench_spokes_quick(tmp_path, ctx, capsys):
     times = {row[0]: float(row[-1]) for row in rows if len(row) == 10}      # the stage table
     assert set(spokes) == set(times) == {label for label, _ in CONFIGS}
     sections = {part.split("\n", 1)[0]: part for part in text.split("\n## ")[1:]}
-    for heading in ("Spoke amplitude", "Dark specks", "Temporal stability", "Mean error", "Time per stage"):
+    for heading in ("Spoke amplitude", "Specks", "Temporal stability", "Mean error", "Time per stage"):
         part = next(body for title, body in sections.items() if title.startswith(heading))
         rows_here = [line for line in part.splitlines() if line.startswith("| ") and not line.startswith("| settings")]
         assert len(rows_here) == len(CONFIGS), heading

@@ -66,7 +66,6 @@ void main() {
     vec2 merged = vec2(own, 1.0);      // (sum, weight) over neighbours on the same surface
     vec2 continuous = merged;          // ... over neighbours the depth continues to
     float beside = 0.0;                // the same-surface weight of the 8 adjacent pixels
-    vec2 darkest = vec2(2.0);          // the two darkest adjacent pixels the depth continues to
 #if BENT_NORMALS
     vec3 bent_merged = bent_at(pixel), bent_continuous = bent_merged;
 #endif
@@ -92,8 +91,6 @@ void main() {
             bent_continuous += w * b;
 #endif
 #endif
-            if (adjacent && w > 0.0)
-                darkest = vec2(min(darkest.x, v), min(darkest.y, max(darkest.x, v)));
 #if NORMALS != 0
             w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(unit_normal(q + u_guard), n));
             merged += w * vec2(v, 1.0);
@@ -112,11 +109,6 @@ void main() {
     float joined = clamp(beside / MERGE_ALONE, 0.0, 1.0);
     v = mix(continuous.x / continuous.y, v, joined);
 #endif
-    // No darker than the second darkest adjacent pixel the depth continues to: a record the
-    // sweep resolves worst (a riser or a rim's side one pixel wide, seen edge-on) can be near
-    // black, alone or as a pair, where the surfaces around it are not. A crease keeps its two
-    // neighbours along it, a corner those on its creases.
-    if (darkest.y <= 1.0) v = max(v, darkest.y);
     imageStore(u_visibility, pixel, vec4(v));
 #if BENT_NORMALS && NORMALS != 0
     vec3 bent = mix(bent_continuous / continuous.y, bent_merged / merged.y, joined);

@@ -18,7 +18,7 @@ import numpy as np
 from ..context import create_context
 from ..functional import ambient_obscurance
 from ..settings import PRESETS, Settings, make_settings
-from ..testing.specks import dark_specks
+from ..testing.specks import dark_specks, error_specks
 from ..testing.spokes import sphere_on_floor, spoke_amplitude
 from .benchmark import RADIUS, _Bench
 from .tables import machine_description, markdown_table
@@ -93,8 +93,35 @@ def top_down_camera(yard):
     return camera
 
 
-def speck_counts(ctx, size=TOP_DOWN_SIZE) -> list:
-    return [int(dark_specks(v, z, margin=0.2).sum()) for v, z in top_down_courtyard(ctx, [c for _, c in CONFIGS], size)]
+def speck_rows(ctx, size=TOP_DOWN_SIZE, rays: int = 128) -> tuple:
+    """(the truth's own dark specks, [label, specks of V, too dark, too light] per
+    configuration) on the courtyard seen from above (:func:`top_down_camera`), judged against
+    the ray-traced truth (:func:`lsao_gl.testing.specks.error_specks`)."""
+    from ..lsao_pass import LSAOPass
+    from ..render import courtyard
+    from .harness import Harness
+    from .references import RayHits
+
+    yard = courtyard()
+    guard = round(0.1 * min(size))
+    harness = Harness(ctx, size, guard, 1)
+    frame = harness.frame(yard, top_down_camera(yard))
+    w, h = size
+    rows = []
+    try:
+        depth = np.frombuffer(frame.depth.read(), np.float32).reshape(h + 2 * guard, w + 2 * guard)
+        depth = depth[guard:guard + h, guard:guard + w]
+        truth = RayHits(frame.triangles, frame.world_p, frame.world_n, rays=rays, seed=0).visibility(
+            frame.radius, "inverse_square").reshape(h, w)
+        for label, config in CONFIGS:
+            v, _ = harness.run(LSAOPass, frame, settings=_settings(config), radius=yard.default_radius)
+            too_dark, too_light = error_specks(v, truth, depth)
+            rows.append([label, int(dark_specks(v, depth, margin=0.2).sum()), int(too_dark.sum()),
+                         int(too_light.sum())])
+    finally:
+        frame.release()
+        harness.release()
+    return int(dark_specks(truth, depth, margin=0.2).sum()), rows
 
 
 def draw_panels(path: Path, panels: list, crop=CROP, scale: int = CROP_SCALE) -> None:
@@ -177,7 +204,7 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
     speck_size = (320, 180) if quick else TOP_DOWN_SIZE
     timing_size = QUICK_TIMING_SIZE if quick else TIMING_SIZE
     spokes = spoke_rows(ctx, spoke_size)
-    specks = speck_counts(ctx, speck_size)
+    truth_specks, specks = speck_rows(ctx, speck_size, rays=32 if quick else 128)
     stages = stage_rows(ctx, 1 if quick else repeats, timing_size)
     stability = stability_rows(ctx)
     scene_names, accuracy = error_rows(ctx, quick)
@@ -194,10 +221,15 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
         "norm; the worst harmonic is the largest of orders 1..4K (what else remains). The tests' limit is 0.005.", "",
         *markdown_table(["settings", "K", "sets n x n", "spoke amplitude", "a_K", "a_2K", "worst harmonic",
                          "ring obscurance"], spokes), "",
-        f"## Dark specks (the courtyard from above, {speck_size[0]}x{speck_size[1]})", "",
-        "Pixels more than 0.2 darker than the second darkest adjacent pixel their depth continues to "
-        "(`lsao_gl.testing.specks`).", "",
-        *markdown_table(["settings", "specks"], [[label, n] for (label, _), n in zip(CONFIGS, specks)]), "",
+        f"## Specks (the courtyard from above, {speck_size[0]}x{speck_size[1]})", "",
+        "Specks of V: pixels more than 0.2 darker than the second darkest adjacent pixel their depth continues "
+        "to (`lsao_gl.testing.specks`). The ray-traced truth has such pixels itself, "
+        f"{truth_specks} here: faces one pixel wide (risers, a rim's side) seen edge-on are darker than the "
+        "surfaces around them. Judged against the truth instead (`error_specks`): too dark = isolated pixels "
+        "more than 0.2 darker than the truth where their neighbours are not (dots that are not there); too "
+        "light = the same the other way (a thin dark face erased).", "",
+        *markdown_table(["settings", "specks of V", "too dark (vs ray-traced)", "too light (vs ray-traced)"], specks),
+        "",
         "## Temporal stability (a camera moving one pixel per frame)", "",
         "`lsao bench stability`'s measure ([stability.md](stability.md)): the analytic demo scene at 96x72, an "
         "orthographic camera moving exactly one pixel per frame, mean and 99th percentile of |V(t+1)(x, y) - "

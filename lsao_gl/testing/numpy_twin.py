@@ -477,8 +477,7 @@ def _smoothstep(lo, hi, x):
 def reconstruct(unmerged, view_z, projection, settings, normals, bent=None):
     """glsl/core/reconstruct.comp: each pixel merged with the direction sets of its
     neighbourhood (a tent one block wide), leaving out neighbours off the centre's tangent
-    plane (depth only without normals) or facing elsewhere; no darker than the second darkest
-    adjacent pixel the depth continues to."""
+    plane (depth only without normals) or facing elsewhere."""
     h_in, w_in = view_z.shape
     g = settings.guard_band
     out_h, out_w = unmerged.shape
@@ -496,7 +495,6 @@ def reconstruct(unmerged, view_z, projection, settings, normals, bent=None):
     if bent is not None:   # the bent normals merge with V's weights
         bent_merged, bent_continuous = bent.copy(), bent.copy()
     beside = np.zeros_like(unmerged)                          # same-surface weight of the 8 adjacent
-    adjacent_values = []                                      # adjacent depth-continuous values, else 2
     for dy in range(-reach, reach + 1):
         for dx in range(-reach, reach + 1):
             if dx == 0 and dy == 0:
@@ -513,8 +511,6 @@ def reconstruct(unmerged, view_z, projection, settings, normals, bent=None):
             w = np.where(inside & ~np.isnan(qz), np.nan_to_num(w), 0.0)
             value = unmerged[qy - g, qx - g]
             adjacent = max(abs(dx), abs(dy)) == 1
-            if adjacent:
-                adjacent_values.append(np.where(w > 0, value, 2.0))
             continuous[0] += w * value
             continuous[1] += w
             if bent is not None:
@@ -531,8 +527,6 @@ def reconstruct(unmerged, view_z, projection, settings, normals, bent=None):
     if normals is not None:      # alone on its surface: the depth-continuous neighbours' sets
         t = np.clip(beside / MERGE_ALONE, 0.0, 1.0)
         v = continuous[0] / continuous[1] * (1 - t) + v * t
-    second_darkest = np.sort(np.stack(adjacent_values), axis=0)[1]
-    v = np.where(second_darkest <= 1.0, np.maximum(v, second_darkest), v)
     v = np.where(np.isnan(z), 1.0, v)
     if bent is None:
         return v
