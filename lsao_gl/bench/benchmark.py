@@ -20,7 +20,7 @@ from ..lsao_pass import LSAOPass
 from ..settings import WHOLE_LINES
 from . import gpu_model
 from .memory_floor import MemoryFloorPass
-from .tables import machine_description, markdown_table
+from .tables import machine_description, markdown_table, publish
 
 RESOLUTIONS = [(640, 360), (1280, 720), (1920, 1080)]
 QUICK_RESOLUTIONS = [(160, 90), (320, 180)]
@@ -241,10 +241,5 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
                           f"{resolutions[-1][0]}x{resolutions[-1][1]}"),
     ]
     text = "\n".join(lines)
-    print(text)
-    if out is not None:
-        out = Path(out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(text)
-        print(f"wrote {out}")
+    publish(text, out)
     return 0

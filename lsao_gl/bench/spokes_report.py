@@ -21,7 +21,7 @@ from ..settings import PRESETS, Settings, make_settings
 from ..testing.specks import dark_specks, error_specks
 from ..testing.spokes import sphere_on_floor, spoke_amplitude
 from .benchmark import RADIUS, _Bench
-from .tables import machine_description, markdown_table
+from .tables import machine_description, markdown_table, publish
 
 BEFORE = dict(directions=16, interleave=1)     # the default before the sets
 CONFIGS = [("K = 16, one set (the default before the sets)", BEFORE),
@@ -250,9 +250,5 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
         "K = 16). `slopes` (planes next to the sky) and `reconstruct` (the sets' merge) are the stages the sets "
         "and the sky fix added.", "",
         *markdown_table(["settings", *STAGES, "total / K = 16 one set"], stages), ""])
-    print(text)
-    if out is not None:
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        Path(out).write_text(text)
-        print(f"wrote {out}")
+    publish(text, out)
     return 0

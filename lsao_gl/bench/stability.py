@@ -9,7 +9,7 @@ import numpy as np
 
 from ..testing import analytic
 from .baselines import GTAOPass, HBAOPass
-from .tables import machine_description, markdown_table
+from .tables import machine_description, markdown_table, publish
 from ..context import create_context
 from ..lsao_pass import LSAOPass
 from ..projection import orthographic
@@ -71,9 +71,5 @@ def run_stability(out: Path | None = None) -> int:
         "LSAO's lines are fixed to the screen, so the scene slides under them; what changes is where each surface "
         "is sampled. HBAO and GTAO rotate their directions per pixel (a fixed hash of the pixel), so the noise "
         "pattern moves against the scene: the flicker a temporal filter normally hides.", ""])
-    print(text)
-    if out is not None:
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        Path(out).write_text(text)
-        print(f"wrote {out}")
+    publish(text, out)
     return 0

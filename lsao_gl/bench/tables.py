@@ -1,9 +1,10 @@
-"""What every report prints: the machine it ran on and markdown tables."""
+"""What every report prints: the machine it ran on, markdown tables, and the report itself."""
 from __future__ import annotations
 
 import datetime
 import os
 import platform
+from pathlib import Path
 
 
 def machine_description(ctx) -> str:
@@ -26,3 +27,13 @@ def markdown_table(header, rows) -> list:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return lines
+
+
+def publish(text: str, out=None) -> None:
+    """Print a report and, given a path, write it there too (its folder made)."""
+    print(text)
+    if out is not None:
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text)
+        print(f"wrote {out}")
