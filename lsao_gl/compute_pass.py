@@ -224,9 +224,12 @@ class ComputePass(abc.ABC):
             grid = tuple(groups) + (1,) * (3 - len(groups))
             if any(g > int(limit) for g, limit in zip(grid, self._group_limits)):
                 raise ValueError(f"stage {name}: {grid} workgroups exceed this context's limits {self._group_limits}")
-        self.dispatches[name] = needed * math.prod(local)
+        # a stage run more than once in a run (once per band of records) adds up
+        self.dispatches[name] = self.dispatches.get(name, 0) + needed * math.prod(local)
         if self.profile:
-            timed(self.ctx, self.timings, name, lambda: program.run(*grid))
+            once: dict = {}
+            timed(self.ctx, once, name, lambda: program.run(*grid))
+            self.timings[name] = self.timings.get(name, 0.0) + once[name]
         else:
             program.run(*grid)
 

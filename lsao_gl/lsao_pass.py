@@ -4,6 +4,7 @@ and specular occlusion, only when asked)."""
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import moderngl
 import numpy as np
@@ -57,12 +58,46 @@ def sweep_variant(settings: Settings, normal_source: int, plan: segments.Segment
                 THICKNESS=1 + THICKNESS_MODES.index(settings.thickness_mode) if settings.has_thickness else 0)
 
 
-def lines_values(settings: Settings, orientations: list, plan: segments.SegmentPlan) -> dict:
-    """The fields of the Lines uniform block."""
+def lines_values(settings: Settings, orientations: list, plan: segments.SegmentPlan, band: "RecordBand") -> dict:
+    """The fields of the Lines uniform block (``band``: the rows the records buffer holds)."""
     return dict(u_orientation_count=len(orientations), u_sample_spacing=settings.sample_spacing,
                 u_set_size=settings.orientation_count, u_total_lines=layout.total_lines(orientations),
                 u_segment_length=plan.length, u_segment_count=plan.count,
-                u_thickness=settings.thickness if settings.has_thickness else 0.0)
+                u_thickness=settings.thickness if settings.has_thickness else 0.0,
+                u_record_rows=(band.first, band.count), u_gather_rows=(band.start, band.end))
+
+
+class RecordBand(NamedTuple):
+    """Output rows [first, first + count) whose records the buffer holds in one sweep, and the
+    rows [start, end) the gather fills from them (the rest is the taps' margin)."""
+    first: int
+    count: int
+    start: int
+    end: int
+
+
+def record_margin(settings: Settings) -> int:
+    """Output rows beyond a pixel's own that the gather's taps read records from: a line
+    spacing and a sample spacing of sub-image rows either way, each INTERLEAVE texel rows."""
+    return settings.interleave * (math.ceil(settings.line_spacing) + settings.sample_spacing + 1) + 1
+
+
+def record_bands(height: int, row_bytes: int, margin: int, limit: int) -> list:
+    """The frame's rows in bands whose records fit one storage block of ``limit`` bytes
+    (GL_MAX_SHADER_STORAGE_BLOCK_SIZE); one band when the whole frame's fit."""
+    if height * row_bytes <= limit:
+        return [RecordBand(0, height, 0, height)]
+    rows = limit // row_bytes - 2 * margin
+    if rows < 1:
+        raise ValueError(f"the records of {2 * margin + 1} output rows ({(2 * margin + 1) * row_bytes} bytes) exceed "
+                         f"this context's GL_MAX_SHADER_STORAGE_BLOCK_SIZE ({limit}): use a narrower frame, fewer "
+                         f"directions or no bent normals")
+    bands = []
+    for start in range(0, height, rows):
+        end = min(height, start + rows)
+        first, last = max(0, start - margin), min(height, end + margin)
+        bands.append(RecordBand(first, last - first, start, end))
+    return bands
 
 
 GOLDEN_FRACTION = 0.6180339887498949
@@ -131,7 +166,10 @@ class LSAOPass(ComputePass):
         w, h = self.size
         # (occlusion, measure) or obscurance alone; with bent normals also two moments
         width = 16 if s.computes_bent_normals else 8 if s.estimator == "cosine" else 4
-        self._records = self.ctx.buffer(reserve=width * s.orientation_count * w * h)
+        self.record_bands = record_bands(h, width * s.orientation_count * w, record_margin(s),
+                                         self._storage_block_limit())
+        """Row bands of one sweep and gather each (one unless the records exceed a storage block)."""
+        self._records = self.ctx.buffer(reserve=width * s.orientation_count * w * max(b.count for b in self.record_bands))
         self._slopes = self.ctx.buffer(reserve=16 * self.input_size[0] * self.input_size[1])
         self._objects += [self._records, self._slopes]
         self._unmerged = self._unmerged_bent = None
@@ -176,7 +214,7 @@ class LSAOPass(ComputePass):
         """How the sweep splits its lines into invocations (:class:`lsao_gl.segments.SegmentPlan`)."""
         self._replace("_orient_buffer", self.ctx.buffer(layout.pack(self.orientations)))
         self._replace("_segment_table", self.ctx.buffer(self.segments.table().tobytes()))
-        self._replace("_lines_block", self.ctx.buffer(LINES.pack(lines_values(s, self.orientations, self.segments))))
+        self._replace("_lines_block", self.ctx.buffer(self._lines_bytes(s, self.record_bands[0])))
         need = segments.checkpoint_bytes(self.segments.count, s.stack_capacity) if self.segments.segmented else 0
         have = self._checkpoints.size if self._checkpoints is not None else 0
         if need > have or (need == 0 and have):
@@ -212,7 +250,7 @@ class LSAOPass(ComputePass):
         if any("layout" in GPU_ROLES[k] for k in changed):
             self._reallocate()
         elif any("block" in GPU_ROLES[k] for k in changed):   # the Lines block holds some of them
-            self._lines_block.write(LINES.pack(lines_values(new, self.orientations, self.segments)))
+            self._lines_block.write(self._lines_bytes(new, self.record_bands[0]))
 
     def _check_extra(self, normals) -> None:
         s = self.settings
@@ -246,6 +284,12 @@ class LSAOPass(ComputePass):
         if self.settings.estimator == "paper":
             return NO_NORMALS
         return APP_NORMALS if normals is not None else NORMALS_FROM_DEPTH
+
+    def _storage_block_limit(self) -> int:
+        return int(self.ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
+
+    def _lines_bytes(self, settings: Settings, band: RecordBand) -> bytes:
+        return LINES.pack(lines_values(settings, self.orientations, self.segments, band))
 
     def _bind_lines(self) -> None:
         self._lines_block.bind_to_uniform_block(UNIFORM_BLOCKS["LINES"])
@@ -283,19 +327,27 @@ class LSAOPass(ComputePass):
         sweep = self.shaders.compute("core/sweep.comp", SWEEP_STATE=0, **variant)
         if source == APP_NORMALS:
             self._bind_normals(sweep, normals)
-        self._stage("sweep", sweep, ((self.segments.count + 63) // 64,))
-        self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         merge = s.interleave > 1
         gather = self.shaders.compute("core/gather.comp", RECONSTRUCT=int(merge), **shader_variant(s))
-        if merge:
-            self._unmerged.bind_to_storage_buffer(STORAGE_BINDINGS["AUX"])
-            if self._unmerged_bent is not None:
-                self._unmerged_bent.bind_to_storage_buffer(STORAGE_BINDINGS["BENT_NORMALS"])
-        else:
-            self._bind_output()
-            if self.bent_normals is not None:
-                self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)
-        self._stage("gather", gather, self._tile_groups())
+        banded = len(self.record_bands) > 1
+        for band in self.record_bands:
+            if banded:
+                self._lines_block.write(self._lines_bytes(s, band))
+            self._stage("sweep", sweep, ((self.segments.count + 63) // 64,))
+            self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+            if merge:
+                self._unmerged.bind_to_storage_buffer(STORAGE_BINDINGS["AUX"])
+                if self._unmerged_bent is not None:
+                    self._unmerged_bent.bind_to_storage_buffer(STORAGE_BINDINGS["BENT_NORMALS"])
+            else:
+                self._bind_output()
+                if self.bent_normals is not None:
+                    self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)
+            self._stage("gather", gather, self._tile_groups())
+            if banded:      # the next band's sweep overwrites the records this gather reads
+                self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+        if banded:
+            self._lines_block.write(self._lines_bytes(s, self.record_bands[0]))
         if merge:
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
             reconstruct = self.shaders.compute("core/reconstruct.comp", NORMALS=source, INTERLEAVE=s.interleave,

@@ -81,6 +81,8 @@ LINES = UniformBlock("Lines", UNIFORM_BLOCKS["LINES"], [
     ("int", "u_segment_length", "samples per sweep invocation (lsao_gl.segments)"),
     ("int", "u_segment_count", "sweep invocations: segments of all lines"),
     ("float", "u_thickness", "slab thickness prior: view units, or a fraction of the distance to the eye"),
+    ("ivec2", "u_record_rows", "output rows whose records the records buffer holds: (first, count)"),
+    ("ivec2", "u_gather_rows", "output rows the gather fills in this dispatch: [first, end)"),
 ], "core/lines_block.glsl")
 
 

@@ -7,6 +7,7 @@ import pytest
 
 import lsao_gl
 from lsao_gl.compute_pass import coprime_stride, fold_groups
+from lsao_gl.lsao_pass import record_margin
 from lsao_gl.bench.baselines import HBAOPass
 from lsao_gl.projection import perspective
 from lsao_gl.testing import analytic
@@ -98,3 +99,41 @@ def test_per_pixel_peer_at_4k(ctx):
     v, _ = _run_checked(ctx, lambda s: HBAOPass(ctx, s, directions=1, steps=1), depth,
                         perspective(60, w / h, 0.1, 100), normals)
     assert np.isfinite(v).all()
+
+
+# ---- records larger than one storage block -----------------------------------------------------
+
+@pytest.mark.parametrize("settings", [{}, dict(directions=16, interleave=1), dict(interleave=4, line_spacing=2.0),
+                                      dict(bent_normals=True), dict(estimator="paper")],
+                         ids=["default", "one set", "4x4 sets", "bent normals", "paper"])
+def test_records_in_bands_give_the_same_result(ctx, monkeypatch, settings):
+    """A context whose GL_MAX_SHADER_STORAGE_BLOCK_SIZE holds the records of a third of the
+    frame's rows (and the gather's margin) sweeps and gathers in row bands: the same bits as one
+    band, every pixel written."""
+    w, h = 96, 72
+    depth = _floor_with_box(w, h)
+    proj = perspective(60, w / h, 0.1, 100)
+    frame = analytic.demo_scene().render(analytic.default_camera((w, h)), (w, h))
+    make = lambda size: lsao_gl.LSAOPass(ctx, size, radius=1.0, **settings)
+    for d, n in ((depth, None), (np.where(np.isnan(frame.view_z), np.inf, -frame.view_z).astype(np.float32),
+                                 frame.normals)):
+        whole, dispatches = _run_checked(ctx, make, d, proj if n is None else frame.projection, n)
+        with make((w, h)) as probe:
+            assert len(probe.record_bands) == 1
+            margin = record_margin(probe.settings)
+            limit = probe._records.size // h * (2 * margin + h // 3)     # bands of a third of the rows
+        monkeypatch.setattr(lsao_gl.LSAOPass, "_storage_block_limit", lambda self: limit)
+        with make((w, h)) as probe:
+            bands = probe.record_bands
+            assert len(bands) >= 3 and probe._records.size <= limit
+        banded, banded_dispatches = _run_checked(ctx, make, d, proj if n is None else frame.projection, n)
+        monkeypatch.undo()
+        assert not np.isnan(banded).any()
+        assert np.array_equal(whole, banded)
+        assert banded_dispatches["sweep"] == len(bands) * dispatches["sweep"]
+
+
+def test_records_that_fit_no_band_are_a_clear_error(ctx, monkeypatch):
+    monkeypatch.setattr(lsao_gl.LSAOPass, "_storage_block_limit", lambda self: 4096)
+    with pytest.raises(ValueError, match="GL_MAX_SHADER_STORAGE_BLOCK_SIZE"):
+        lsao_gl.LSAOPass(ctx, (640, 360), radius=1.0)

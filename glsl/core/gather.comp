@@ -32,6 +32,7 @@ void main() {
     ivec2 pixel = ivec2(tile % tiles_x, tile / tiles_x) * 8
                 + ivec2(gl_LocalInvocationID.x % 8u, gl_LocalInvocationID.x / 8u);
     if (any(greaterThanEqual(pixel, u_output_size))) return;
+    if (pixel.y < u_gather_rows.x || pixel.y >= u_gather_rows.y) return;    // another band's
     ivec2 texel = pixel + u_guard;
     float z = fetch_z(texel);
     if (is_sky(z)) {

@@ -118,9 +118,16 @@ vec3 slice_side(vec2 centre, vec3 p, vec3 e, vec2 side) {
     return dl > 0.0 ? d / dl : vec3(0.0);
 }
 
+// The records buffer holds a band of output rows (all of them unless the frame's records exceed
+// GL_MAX_SHADER_STORAGE_BLOCK_SIZE: then the sweep and the gather run once per band).
+bool in_records(ivec2 texel) {
+    int row = texel.y - u_guard - u_record_rows.x;
+    return row >= 0 && row < u_record_rows.y;
+}
+
 int record_index(int slot, ivec2 texel) {
     ivec2 q = texel - u_guard;
-    return (q.y * u_output_size.x + q.x) * u_set_size + slot;
+    return ((q.y - u_record_rows.x) * u_output_size.x + q.x) * u_set_size + slot;
 }
 
 // Orientation of a global line index (lines of all orientations are numbered consecutively).

@@ -256,7 +256,8 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
             // The line passes beyond its texel's horizon: it sees sky there. A receiver's record
             // says nothing (zero weight in the gather: V = 1 where no orientation says more).
 #if !SWEEP_STATE
-            if (phase == 0 && in_output(texel) && sign > 0) records[record_index(slot, texel)] = make_record(0.0, 0.0);
+            if (phase == 0 && in_output(texel) && in_records(texel) && sign > 0)
+                records[record_index(slot, texel)] = make_record(0.0, 0.0);
 #endif
             continue;
         }
@@ -278,7 +279,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #endif
 #if !SWEEP_STATE
         vec3 line_point = p;
-        if (phase == 0 && in_output(texel)) {
+        if (phase == 0 && in_output(texel) && in_records(texel)) {
 #if ESTIMATOR != 0
             vec3 p = on_tangent_plane(texel, centre, line_point);
 #endif
