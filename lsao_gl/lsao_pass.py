@@ -58,7 +58,7 @@ def sweep_variant(settings: Settings, normal_source: int, plan: segments.Segment
                 THICKNESS=1 + THICKNESS_MODES.index(settings.thickness_mode) if settings.has_thickness else 0)
 
 
-def lines_values(settings: Settings, orientations: list, plan: segments.SegmentPlan, band: "RecordBand") -> dict:
+def lines_values(settings: Settings, orientations: list, plan: segments.SegmentPlan, band: RecordBand) -> dict:
     """The fields of the Lines uniform block (``band``: the rows the records buffer holds)."""
     return dict(u_orientation_count=len(orientations), u_sample_spacing=settings.sample_spacing,
                 u_set_size=settings.orientation_count, u_total_lines=layout.total_lines(orientations),
@@ -329,20 +329,20 @@ class LSAOPass(ComputePass):
             self._bind_normals(sweep, normals)
         merge = s.interleave > 1
         gather = self.shaders.compute("core/gather.comp", RECONSTRUCT=int(merge), **shader_variant(s))
+        if merge:       # the gather's outputs (the sweep binds none of these)
+            self._unmerged.bind_to_storage_buffer(STORAGE_BINDINGS["AUX"])
+            if self._unmerged_bent is not None:
+                self._unmerged_bent.bind_to_storage_buffer(STORAGE_BINDINGS["BENT_NORMALS"])
+        else:
+            self._bind_output()
+            if self.bent_normals is not None:
+                self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)
         banded = len(self.record_bands) > 1
         for band in self.record_bands:
             if banded:
                 self._lines_block.write(self._lines_bytes(s, band))
             self._stage("sweep", sweep, ((self.segments.count + 63) // 64,))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
-            if merge:
-                self._unmerged.bind_to_storage_buffer(STORAGE_BINDINGS["AUX"])
-                if self._unmerged_bent is not None:
-                    self._unmerged_bent.bind_to_storage_buffer(STORAGE_BINDINGS["BENT_NORMALS"])
-            else:
-                self._bind_output()
-                if self.bent_normals is not None:
-                    self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)
             self._stage("gather", gather, self._tile_groups())
             if banded:      # the next band's sweep overwrites the records this gather reads
                 self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
