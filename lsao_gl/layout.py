@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constants import FIX_ONE, MAX_SIZE  # noqa: F401  (MAX_SIZE: part of the layout's contract)
+from .constants import FIX_ONE
 
 HALF = FIX_ONE // 2
 

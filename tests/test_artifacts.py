@@ -197,7 +197,7 @@ def test_the_sets_add_no_dark_specks_top_down(ctx):
     the fountain's rim and the steps' risers show as faces one pixel wide. Judged against the
     ray-traced truth (which has dark one-pixel faces of its own), the interleaved default adds
     no more isolated too-dark pixels than one set of K = 16 (measured: 2 and 3)."""
-    from lsao_gl.bench.accuracy import Harness
+    from lsao_gl.bench.harness import Harness
     from lsao_gl.bench.references import RayHits
     from lsao_gl.bench.spokes_report import top_down_camera
     from lsao_gl.render import courtyard

@@ -16,7 +16,6 @@ import time
 from pathlib import Path
 
 import moderngl
-import numpy as np
 
 from lsao_gl.cli import OneLineParser, with_negative_values
 from lsao_gl.render.cli import size_argument

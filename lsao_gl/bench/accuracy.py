@@ -16,7 +16,7 @@ from ..settings import FALLOFFS
 from . import accuracy_tables as tables
 from .harness import REFERENCE_RAYS, Harness
 from .measurements import RT_RAYS, measure_scene, steps_per_scene
-from .methods import DESCRIPTIONS, HBAO_PLUS, LSAO, METHODS, XEGTAO
+from .methods import DESCRIPTIONS, METHODS
 from .pairs import measure_pairs, pair_steps, pairs_table
 from .report_extras import analytic_targets, scaling
 from .report_scenes import left_out, report_scenes

@@ -11,7 +11,6 @@ import statistics
 import time
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
 from ..compute_pass import timer_kind

@@ -11,7 +11,7 @@ import numpy as np
 from ..context import create_context
 from ..lsao_pass import LSAOPass
 from ..settings import Settings
-from .accuracy import Harness
+from .harness import Harness
 from .references import cast_cosine_rays, falloff
 from .report_scenes import report_scenes
 from .tables import machine_description, markdown_table
