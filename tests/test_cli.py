@@ -261,7 +261,7 @@ def test_bench_spokes_quick(tmp_path, ctx, capsys):
     figures say what the sets do: the default's spokes far below one set of the same K."""
     from PIL import Image
 
-    from lsao_gl.bench.spokes_report import CONFIGS, CROP, CROP_SCALE
+    from lsao_gl.bench.spokes_report import CONFIGS, CROP_SCALE, crop_at
 
     out = tmp_path / "spokes.md"
     assert cli.main(["bench", "spokes", "--quick", "--repeats", "1", "--out", str(out)]) == 0
@@ -280,7 +280,7 @@ def test_bench_spokes_quick(tmp_path, ctx, capsys):
     assert spokes["default: K = 8 in 2x2 sets"] < spokes["K = 8, one set"] / 4
     assert spokes["default: K = 8 in 2x2 sets"] <= 0.005
     image = Image.open(tmp_path / "images" / "spokes_top_down.png")
-    left, top, right, bottom = CROP
+    left, top, right, bottom = crop_at((320, 180))       # --quick judges specks (and draws) at 320x180
     assert image.size[0] == 2 * (right - left) * CROP_SCALE + 8 and image.size[1] == (bottom - top) * CROP_SCALE + 20
 
 

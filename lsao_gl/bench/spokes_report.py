@@ -24,9 +24,10 @@ from .benchmark import RADIUS, _Bench
 from .tables import machine_description, markdown_table, publish
 
 BEFORE = dict(directions=16, interleave=1)     # the default before the sets
+DEFAULT_LABEL = "default: K = 8 in 2x2 sets"
 CONFIGS = [("K = 16, one set (the default before the sets)", BEFORE),
            ("K = 8, one set", dict(directions=8, interleave=1)),
-           ("default: K = 8 in 2x2 sets", {}),
+           (DEFAULT_LABEL, {}),
            ("K = 16 in 2x2 sets", dict(directions=16)),
            ("K = 28, one set", dict(directions=28, interleave=1)),
            ("K = 32, one set", dict(directions=32, interleave=1)),
@@ -59,30 +60,6 @@ def spoke_rows(ctx, size: int = 256) -> list:
     return rows
 
 
-def top_down_courtyard(ctx, configs: list, size=TOP_DOWN_SIZE) -> list:
-    """AO (H, W, row 0 = top) and the output's view depth of the courtyard seen from above, per
-    settings in ``configs`` (the camera: :func:`top_down_camera`)."""
-    from ..render import courtyard
-    from ..render.renderer import Renderer
-
-    yard = courtyard()
-    camera = top_down_camera(yard)
-    guard = round(0.1 * min(size))
-    out = []
-    for config in configs:
-        s = _settings(config).replace(radius=yard.default_radius, guard_band=guard)
-        renderer = Renderer(ctx, yard, size, settings=s)
-        try:
-            renderer.render(camera, "ao")
-            v = renderer.ao.read()[::-1]
-            w, h = size
-            depth = np.frombuffer(renderer.gbuffer.view_depth.read(), np.float32).reshape(h + 2 * guard, w + 2 * guard)
-            out.append((v, depth[guard:guard + h, guard:guard + w][::-1]))
-        finally:
-            renderer.release()
-    return out
-
-
 def top_down_camera(yard):
     """The courtyard from above: yaw 30, pitch 80, 0.65 of the bounding-sphere framing distance
     (what ``lsao render --demo --pitch 80`` showed before cameras fitted the image)."""
@@ -95,8 +72,9 @@ def top_down_camera(yard):
 
 def speck_rows(ctx, size=TOP_DOWN_SIZE, rays: int = 128) -> tuple:
     """(the truth's own dark specks, [label, specks of V, too dark, too light] per
-    configuration) on the courtyard seen from above (:func:`top_down_camera`), judged against
-    the ray-traced truth (:func:`lsao_gl.testing.specks.error_specks`)."""
+    configuration, {label: V (H, W), row 0 = top}) on the courtyard seen from above
+    (:func:`top_down_camera`), judged against the ray-traced truth
+    (:func:`lsao_gl.testing.specks.error_specks`)."""
     from ..lsao_pass import LSAOPass
     from ..render import courtyard
     from .harness import Harness
@@ -107,7 +85,7 @@ def speck_rows(ctx, size=TOP_DOWN_SIZE, rays: int = 128) -> tuple:
     harness = Harness(ctx, size, guard, 1)
     frame = harness.frame(yard, top_down_camera(yard))
     w, h = size
-    rows = []
+    rows, images = [], {}
     try:
         depth = np.frombuffer(frame.depth.read(), np.float32).reshape(h + 2 * guard, w + 2 * guard)
         depth = depth[guard:guard + h, guard:guard + w]
@@ -118,10 +96,17 @@ def speck_rows(ctx, size=TOP_DOWN_SIZE, rays: int = 128) -> tuple:
             too_dark, too_light = error_specks(v, truth, depth)
             rows.append([label, int(dark_specks(v, depth, margin=0.2).sum()), int(too_dark.sum()),
                          int(too_light.sum())])
+            images[label] = v[::-1]
     finally:
         frame.release()
         harness.release()
-    return int(dark_specks(truth, depth, margin=0.2).sum()), rows
+    return int(dark_specks(truth, depth, margin=0.2).sum()), rows, images
+
+
+def crop_at(size) -> tuple:
+    """:data:`CROP` (chosen at TOP_DOWN_SIZE) for an image of ``size``."""
+    scale = size[0] / TOP_DOWN_SIZE[0]
+    return tuple(round(c * scale) for c in CROP)
 
 
 def draw_panels(path: Path, panels: list, crop=CROP, scale: int = CROP_SCALE) -> None:
@@ -204,14 +189,14 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
     speck_size = (320, 180) if quick else TOP_DOWN_SIZE
     timing_size = QUICK_TIMING_SIZE if quick else TIMING_SIZE
     spokes = spoke_rows(ctx, spoke_size)
-    truth_specks, specks = speck_rows(ctx, speck_size, rays=32 if quick else 128)
+    truth_specks, specks, top_down = speck_rows(ctx, speck_size, rays=32 if quick else 128)
     stages = stage_rows(ctx, 1 if quick else repeats, timing_size)
     stability = stability_rows(ctx)
     scene_names, accuracy = error_rows(ctx, quick)
     if image is not None:
-        (before, _), (after, _) = top_down_courtyard(ctx, [BEFORE, {}])
-        draw_panels(image, [("before: one set of K = 16 directions", before),
-                            ("after: K = 8 in 2x2 interleaved sets, reconstructed (the default)", after)])
+        draw_panels(image, [("before: one set of K = 16 directions", top_down[CONFIGS[0][0]]),
+                            ("after: K = 8 in 2x2 interleaved sets, reconstructed (the default)",
+                             top_down[DEFAULT_LABEL])], crop_at(speck_size))
     text = "\n".join([
         "# Direction sets: spokes, specks, stability, error and time", "",
         f"Machine: {machine_description(ctx)}; load average {load:.1f} at the start.", "",
