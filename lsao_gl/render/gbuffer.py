@@ -21,13 +21,12 @@ class SceneBuffers:
     def __init__(self, ctx: moderngl.Context, scene: Scene) -> None:
         self.scene = scene
         self.vbo = ctx.buffer(scene.interleaved())
-        self.vertex_count = len(scene.positions)
         self._vaos: dict = {}
 
     def vao(self, ctx, program) -> moderngl.VertexArray:
         key = id(program)
         if key not in self._vaos:
-            names = [n for n in ("in_position", "in_normal", "in_colour")]
+            names = ("in_position", "in_normal", "in_colour")
             fmt = " ".join("3f" if n in program else "12x" for n in names)
             self._vaos[key] = ctx.vertex_array(program, [(self.vbo, fmt, *[n for n in names if n in program])])
         return self._vaos[key]
