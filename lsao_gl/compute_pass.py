@@ -13,6 +13,7 @@ from . import glstate
 from .constants import IMAGE_UNITS, MAX_SIZE, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS
 from .context import check_context
 from .projection import Projection
+from .segments import is_software_renderer
 from .shaders import ShaderLibrary
 from .uniform_block import FRAME
 
@@ -55,8 +56,7 @@ def fold_groups(count: int, limits) -> tuple:
 def timer_kind(ctx: moderngl.Context) -> str:
     """``"gpu"`` (timer queries) or ``"cpu"`` (perf_counter around the work + finish): on
     software renderers queries mean nothing, compute running synchronously in the dispatch."""
-    renderer = ctx.info.get("GL_RENDERER", "").lower()
-    return "cpu" if any(w in renderer for w in ("llvmpipe", "softpipe", "swiftshader")) else "gpu"
+    return "cpu" if is_software_renderer(ctx.info) else "gpu"
 
 
 def timed(ctx: moderngl.Context, timings: dict, name: str, fn):

@@ -210,7 +210,8 @@ class LSAOPass(ComputePass):
                                                 s.guard_band, s.interleave, rotation)
         self.total_lines = layout.total_lines(self.orientations)
         self.segments = segments.plan(s, self.orientations, self.input_size,
-                                      self.ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
+                                      self.ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"],
+                                      segments.target_invocations(self.ctx.info))
         """How the sweep splits its lines into invocations (:class:`lsao_gl.segments.SegmentPlan`)."""
         self._replace("_orient_buffer", self.ctx.buffer(layout.pack(self.orientations)))
         self._replace("_segment_table", self.ctx.buffer(self.segments.table().tobytes()))
@@ -328,7 +329,9 @@ class LSAOPass(ComputePass):
         if source == APP_NORMALS:
             self._bind_normals(sweep, normals)
         merge = s.interleave > 1
-        gather = self.shaders.compute("core/gather.comp", RECONSTRUCT=int(merge), **shader_variant(s))
+        gather = self.shaders.compute("core/gather.comp", RECONSTRUCT=int(merge),
+                                      UNIT_SPACING=int(s.line_spacing == 1 and s.sample_spacing == 1),
+                                      **shader_variant(s))
         if merge:       # the gather's outputs (the sweep binds none of these)
             self._unmerged.bind_to_storage_buffer(STORAGE_BINDINGS["AUX"])
             if self._unmerged_bent is not None:

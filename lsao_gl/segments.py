@@ -18,6 +18,7 @@ Buffers (all int32 / float32, std430):
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,12 +26,31 @@ import numpy as np
 from . import layout
 from .settings import Settings
 
-# What segment_length = 0 aims for: about an H100's resident threads (132 SMs x 2,048 = 270k)
-# -- a GPU holding fewer still runs them at full occupancy, in waves.
+# What segment_length = 0 aims for on a GPU: about an H100's resident threads (132 SMs x 2,048 =
+# 270k) -- a GPU holding fewer still runs them at full occupancy, in waves.
 TARGET_INVOCATIONS = 1 << 18
+# On a CPU renderer (llvmpipe: one thread per core, a workgroup of 64 invocations at a time) a
+# few workgroups per core already fill it and balance the lines' unequal lengths; more
+# invocations only add the state stage and the checkpoints. Whole lines nearly always do.
+CPU_INVOCATIONS_PER_CORE = 8 * 64
+SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swiftshader")
 # ... without making segments so short that their checkpoints outweigh their samples.
 MIN_SEGMENT_LENGTH = 64
 CHECKPOINT_DIRECTIONS = 2
+
+
+def is_software_renderer(info: dict) -> bool:
+    """Whether a context's ``ctx.info`` names a CPU rasterizer (Mesa llvmpipe/softpipe, SwiftShader)."""
+    return any(name in info.get("GL_RENDERER", "").lower() for name in SOFTWARE_RENDERERS)
+
+
+def target_invocations(info: dict) -> int:
+    """How many sweep invocations fill the device of ``ctx.info``: the cores' workgroups of a
+    CPU renderer (:data:`CPU_INVOCATIONS_PER_CORE` per core), else a large GPU's resident
+    threads (:data:`TARGET_INVOCATIONS`)."""
+    if is_software_renderer(info):
+        return CPU_INVOCATIONS_PER_CORE * (os.cpu_count() or 1)
+    return TARGET_INVOCATIONS
 
 
 def min_segment_length(settings: Settings) -> int:
@@ -83,10 +103,15 @@ class SegmentPlan:
         return np.concatenate([per_line, launched]).astype("<i4")
 
 
-def plan(settings: Settings, orientations: list, input_size, max_checkpoint_bytes: int) -> SegmentPlan:
-    """The segments for ``settings.segment_length`` (0: automatic, see
-    :data:`TARGET_INVOCATIONS`), within a checkpoint buffer of ``max_checkpoint_bytes`` (the
-    context's GL_MAX_SHADER_STORAGE_BLOCK_SIZE)."""
+def plan(settings: Settings, orientations: list, input_size, max_checkpoint_bytes: int,
+         target: int = TARGET_INVOCATIONS) -> SegmentPlan:
+    """The segments for ``settings.segment_length``, within a checkpoint buffer of
+    ``max_checkpoint_bytes`` (the context's GL_MAX_SHADER_STORAGE_BLOCK_SIZE).
+
+    0 (automatic): segments only where the lines alone would leave the device idle. The
+    length is the line samples divided by ``target`` (the invocations that fill the device,
+    :func:`target_invocations`), at least :func:`min_segment_length`; when that is longer than
+    every line, each line is one invocation (no state stage, no checkpoints)."""
     s = settings
     samples = layout.line_sample_counts(orientations, input_size, s.sample_spacing, s.interleave)
     longest = max(1, int(samples.max(initial=1)))
@@ -106,7 +131,7 @@ def plan(settings: Settings, orientations: list, input_size, max_checkpoint_byte
                              f"this context's shader storage block limit of {max_checkpoint_bytes / 2**20:.0f} MiB: "
                              f"use longer segments, or 0 (automatic)")
     else:
-        length = max(min_segment_length(s), math.ceil(int(samples.sum()) / TARGET_INVOCATIONS))
+        length = max(min_segment_length(s), math.ceil(int(samples.sum()) / target))
         if not fits(length):    # the shortest length that fits (the count falls as the length grows)
             lo, hi = length, max(length, longest)
             while lo < hi:

@@ -49,8 +49,10 @@ class Settings:
         ceil(n / segment_length) invocations. Exact at any length: the stack each segment
         starts from is built by a light state stage over the whole line (the upkeep alone),
         so the length sets only the parallelism and a little overhead. 0 (default):
-        automatic, about 2^18 invocations (the resident threads of a large current GPU) of
-        at least 64 samples (lsao_gl.segments). ``WHOLE_LINES`` (8192), or any length no
+        automatic, as many invocations as fill the device (lsao_gl.segments.target_invocations:
+        about 2^18 on a GPU, the resident threads of a large current one, segments of at
+        least 64 samples; a few workgroups per core on a CPU renderer, where whole lines
+        already fill it). ``WHOLE_LINES`` (8192), or any length no
         line exceeds: one invocation per line and no state stage, the paper's sweep.
     thickness: the slab thickness the sweep assumes behind every depth sample (``inf``, the
         default: the depth buffer's infinite thickness, compiled out). The polyline of a line

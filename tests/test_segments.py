@@ -78,6 +78,36 @@ def test_default_fills_a_large_gpu_at_1080p():
     assert whole.count == layout.total_lines(orients) < 20_000 and not whole.segmented
 
 
+def test_automatic_segments_follow_the_device(monkeypatch):
+    """Whole lines where the lines already fill the device (a CPU renderer with a few cores),
+    segments where a GPU's occupancy needs them."""
+    s = lsao_gl.Settings()
+    size = (1280 + 144, 720 + 144)
+    orients = layout.orientations(s.directions, s.line_spacing, s.sample_spacing, size, 72, s.interleave)
+    monkeypatch.setattr(segments.os, "cpu_count", lambda: 2)
+    cpu = {"GL_RENDERER": "llvmpipe (LLVM 15.0.6, 256 bits)"}
+    gpu = {"GL_RENDERER": "NVIDIA H100 80GB HBM3/PCIe/SSE2"}
+    assert segments.is_software_renderer(cpu) and not segments.is_software_renderer(gpu)
+    assert segments.target_invocations(cpu) == 2 * segments.CPU_INVOCATIONS_PER_CORE
+    assert segments.target_invocations(gpu) == segments.TARGET_INVOCATIONS
+    on_cpu = segments.plan(s, orients, size, 1 << 27, segments.target_invocations(cpu))
+    on_gpu = segments.plan(s, orients, size, 1 << 27, segments.target_invocations(gpu))
+    assert not on_cpu.segmented and on_cpu.count == layout.total_lines(orients)
+    assert on_gpu.segmented and on_gpu.count > 10 * layout.total_lines(orients)
+    # a frame whose samples per target invocation fall below a line's length is segmented there too
+    tiny = (96, 96)
+    few = layout.orientations(s.directions, s.line_spacing, s.sample_spacing, tiny, 0, s.interleave)
+    small = segments.plan(s, few, tiny, 1 << 27, segments.target_invocations(cpu))
+    assert small.segmented and small.count > segments.target_invocations(cpu)
+
+
+def test_the_pass_sweeps_whole_lines_on_llvmpipe(ctx):
+    if not segments.is_software_renderer(ctx.info):
+        pytest.skip(f"the test context is not a CPU renderer: {ctx.info['GL_RENDERER']}")
+    with lsao_gl.LSAOPass(ctx, (320, 180), guard_band=18) as p:
+        assert not p.segments.segmented
+
+
 def test_checkpoints_beyond_the_storage_limit():
     s = lsao_gl.Settings(segment_length=1)
     size, limit = (256, 256), 4 << 20
@@ -110,6 +140,9 @@ def test_dispatches_at_1080p(ctx):
     projection = perspective(60, size[0] / size[1], 0.1, 100)
     try:
         with lsao_gl.LSAOPass(ctx, size) as ao:
+            # the segments the automatic length makes on a large GPU (on llvmpipe it sweeps whole lines)
+            on_gpu = segments.plan(ao.settings, ao.orientations, ao.input_size, 1 << 27)
+            ao.update(segment_length=on_gpu.length)
             ao.run(tex, projection, linear_depth=True)
             assert ao.dispatches["sweep"] >= 150_000
             assert ao.dispatches["sweep_state"] >= 2 * ao.total_lines
