@@ -7,11 +7,15 @@ import trimesh
 
 import lsao_gl
 from lsao_gl.lsao_pass import LSAOPass
-from lsao_gl.projection import look_at, orthographic, perspective
+from lsao_gl.projection import Projection, look_at, orthographic, perspective
 from lsao_gl.testing import analytic
 from lsao_gl.testing.spokes import sphere_on_floor, spoke_amplitude
+from lsao_gl.testing.streaks import PITCHES, sphere_on_floor_at_pitch, streak_residual
 
 SPOKE_LIMIT = 0.005
+# The default's grazing streaks as measured when the metric was made (0.0025 to 0.0029 over the
+# pitches): a regression bound, not the goal of 0.0025 (docs/streaks.md says where it stands).
+STREAK_BOUND = 0.0030
 
 
 @pytest.fixture(scope="module")
@@ -234,3 +238,43 @@ def test_the_speck_metric_sees_a_dot_and_not_a_crease():
     v[10, 12] = 0.3
     depth[10, 12] = 50.0                # a dark pixel on a surface of its own (a pillar's top)
     assert not dark_specks(v, depth)[10, 12]
+
+
+@pytest.fixture(scope="module")
+def streak_scenes():
+    return [sphere_on_floor_at_pitch(p) for p in PITCHES]
+
+
+def _streaks(ctx, scene, **settings):
+    f = scene.frame
+    v = lsao_gl.ambient_obscurance(f.depth, f.projection, normals=f.normals, radius=scene.radius, ctx=ctx, **settings)
+    return streak_residual(v, scene)
+
+
+def test_streak_metric_is_blind_to_what_depends_on_the_distance_alone(streak_scenes):
+    """Any V that is a function of the floor distance from the contact point (the true
+    obscurance is one) has no streaks: the arcs are where the metric thinks they are."""
+    for scene in streak_scenes:
+        f = scene.frame
+        h, w = f.depth.shape
+        ty, tx = np.mgrid[0:h, 0:w]
+        p = Projection(f.projection).view_position(tx, ty, np.nan_to_num(f.view_z, nan=-1.0), (w, h))
+        world = (p.reshape(-1, 3) - scene.view[:3, 3]) @ scene.view[:3, :3]
+        rho = np.hypot(world[:, 0], world[:, 2]).reshape(h, w)
+        v = 1.0 - 0.3 * np.exp(-rho / scene.sphere_radius)
+        streaks = streak_residual(v, scene)
+        assert streaks.samples > 1000
+        assert streaks.residual < 2e-4
+
+
+def test_one_direction_set_shows_grazing_streaks(ctx, streak_scenes):
+    """The metric sees the fans of one set of K = 16 directions (about twice the default's)."""
+    for scene in streak_scenes:
+        one_set = _streaks(ctx, scene, directions=16, interleave=1).residual
+        assert one_set > 1.6 * _streaks(ctx, scene).residual
+        assert one_set > 2 * _streaks(ctx, scene, directions=16, interleave=2).residual
+
+
+@pytest.mark.parametrize("pitch_index", range(len(PITCHES)), ids=[f"pitch {p:g}" for p in PITCHES])
+def test_grazing_streaks_no_worse_than_measured(ctx, streak_scenes, pitch_index):
+    assert _streaks(ctx, streak_scenes[pitch_index]).residual <= STREAK_BOUND
