@@ -34,6 +34,7 @@ GPU_ROLES = {
     "radius": ("block",),
     "depth_tolerance": ("block",),
     "interleave": ("layout", "variant"),     # the reconstruction stage runs when > 1
+    "dense_occluders": ("layout", "variant"),  # the samples per receiver size the segments
     "thickness": ("variant", "block"),       # inf compiles the prior out
     "thickness_mode": ("variant",),
     "bent_normals": ("layout", "variant"),   # wider records, an output texture
@@ -55,6 +56,7 @@ def shader_variant(settings: Settings) -> dict:
 def sweep_variant(settings: Settings, normal_source: int, plan: segments.SegmentPlan) -> dict:
     return dict(shader_variant(settings), NORMALS=normal_source, STACK_CAPACITY=settings.stack_capacity,
                 OCCLUDERS=int(settings.occluders == "stack"), SEGMENTED=int(plan.segmented),
+                OCCLUDER_SAMPLES=settings.samples_per_receiver,
                 THICKNESS=1 + THICKNESS_MODES.index(settings.thickness_mode) if settings.has_thickness else 0)
 
 

@@ -55,8 +55,9 @@ def target_invocations(info: dict) -> int:
 
 def min_segment_length(settings: Settings) -> int:
     """The shortest automatic segment, in receivers: MIN_SEGMENT_LENGTH samples walked (a
-    receiver of interleaved sets walks ``interleave`` samples, the input texels between)."""
-    return -(-MIN_SEGMENT_LENGTH // settings.interleave)
+    receiver of interleaved sets with dense occluders walks ``interleave`` samples, the input
+    texels between)."""
+    return -(-MIN_SEGMENT_LENGTH // settings.samples_per_receiver)
 
 
 def checkpoint_bytes(segment_count: int, stack_capacity: int) -> int:

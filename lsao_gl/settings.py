@@ -75,6 +75,11 @@ class Settings:
     depth_tolerance: relative view-depth difference |1 - z2 / z| beyond which two texels are
         taken as different surfaces: a sample between them is not interpolated, and a gather
         tap's weight falls linearly to 0 at it.
+    dense_occluders: with interleaved sets (``interleave`` > 1), also sweep the input texels
+        between a set's receivers along each line, as occluders only (True: ``interleave``
+        samples per receiver, so no surface detail between a cell's texels is missed by its
+        set), or only the set's own receivers (False: half the sweep's samples with 2 x 2
+        sets, a quarter with 4 x 4; docs/benchmark.md gives what it costs in error).
     interleave: n, 1, 2 or 4. Each pixel of an n x n block gets the K directions rotated by
         its own fraction of 2 pi / K (its cell's sub-image is swept with them, the line work
         staying that of one set), and an edge-aware reconstruction merges the block: n^2 K
@@ -93,6 +98,7 @@ class Settings:
     occluders: str = "stack"
     segment_length: int = 0
     interleave: int = 2
+    dense_occluders: bool = True
     thickness: float = math.inf
     thickness_mode: str = "absolute"
     bent_normals: bool = False
@@ -123,7 +129,7 @@ class Settings:
             raise ValueError(f"thickness_mode must be one of {THICKNESS_MODES}, got {self.thickness_mode!r}")
         if self.has_thickness and self.occluders != "stack":
             raise ValueError("thickness needs occluders='stack' (the largest mode keeps no polyline to break)")
-        for name in ("bent_normals", "multi_bounce", "specular_occlusion"):
+        for name in ("dense_occluders", "bent_normals", "multi_bounce", "specular_occlusion"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.computes_bent_normals and self.estimator != "cosine":
@@ -139,6 +145,12 @@ class Settings:
     def computes_bent_normals(self) -> bool:
         """Whether the sweep integrates the bent normal (asked for, or for specular occlusion)."""
         return self.bent_normals or self.specular_occlusion
+
+    @property
+    def samples_per_receiver(self) -> int:
+        """Samples each line walks per receiver: the input texels between two receivers of a
+        set with ``dense_occluders``, else the receiver alone."""
+        return self.interleave if self.dense_occluders else 1
 
     @property
     def orientation_count(self) -> int:

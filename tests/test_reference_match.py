@@ -30,6 +30,8 @@ CASES = [
     dict(interleave=1, estimator="horizon", occluders="largest"),
     dict(interleave=4, directions=4),
     dict(interleave=4, sample_spacing=2, line_spacing=1.5),
+    dict(dense_occluders=False),                                # receivers only
+    dict(interleave=4, dense_occluders=False, sample_spacing=2),
 ]
 
 
@@ -120,3 +122,21 @@ def test_turned_frames_match_reference(ctx, demo_frame, frame_number):
                                           rotation=frame_rotation(frame_number, s.interleave))
     diff = np.abs(gpu - ref)
     assert np.mean(diff > 1e-4) < 0.002 and diff.max() < 1e-3
+
+
+@pytest.mark.parametrize("interleave", [1, 2, 4])
+def test_unit_spacing_lines_cover_every_texel_once(interleave):
+    """What the gather's unit-spacing path relies on: at line and sample spacing 1, every texel
+    of a set's sub-image is the receiver of exactly one line of each of its orientations."""
+    from lsao_gl import layout
+    for size, directions, rotation, origin in [((7, 5), 2, 0.0, 0), ((97, 61), 8, 0.37, 3), ((61, 97), 16, 0.0, 5),
+                                               ((2, 9), 64, 0.9, 0), ((130, 40), 6, 0.13, 7)]:
+        for o in layout.orientations(directions, 1.0, 1, size, origin, interleave, rotation):
+            sub = layout.sub_size(size, o.cell, interleave)
+            major, minor = sub if o.axis == 0 else sub[::-1]
+            if major <= 0 or minor <= 0:
+                continue
+            rows = o.row(np.arange(o.line_count)[None, :], np.arange(major)[:, None])     # (major, lines)
+            inside = (rows >= 0) & (rows < minor)
+            assert (inside.sum(axis=1) == minor).all()
+            assert all(len(np.unique(r[m])) == minor for r, m in zip(rows, inside))

@@ -162,7 +162,8 @@ def test_dispatches_at_1080p(ctx):
 
 MODES = [dict(), dict(stack_capacity=2), dict(stack_capacity=3, estimator="horizon"),
          dict(estimator="paper", occluders="largest"), dict(estimator="paper", occluders="largest", stack_capacity=3),
-         dict(estimator="cosine", occluders="largest", stack_capacity=4), dict(falloff="quadratic", radius=0.3)]
+         dict(estimator="cosine", occluders="largest", stack_capacity=4), dict(falloff="quadratic", radius=0.3),
+         dict(dense_occluders=False)]
 
 
 @pytest.mark.parametrize("settings", MODES, ids=[str(m) for m in MODES])

@@ -66,21 +66,18 @@ void main() {
         vec2 moments = vec2(0.0);
 #endif
 #if UNIT_SPACING
-        // Line and sample spacing 1: the pixel is a receiver of exactly one line of this
-        // orientation (the one through its row) and its own record is the only tap of nonzero
-        // weight (1 along, 1 across, 1 in depth): the interpolation below reduces to it.
-        int below = floor_div_near(uv.y * FIX_ONE - o.layout_.y * uv.x - o.layout_.w + FIX_ONE / 2, o.layout_.z);
-        int line = line_row(o, below, uv.x) == uv.y ? below : below + 1;
-        if (line >= 0 && line < o.extent.x && line_row(o, line, uv.x) == uv.y) {
-            Record r = records[record_index(slot, texel)];
+        // Line and sample spacing 1: every texel of the sub-image is the receiver of exactly
+        // one line of each orientation (tests/test_reference_match.py checks the layout), and
+        // its own record is the interpolation's only tap of nonzero weight (1 along, 1 across,
+        // 1 in depth): the general taps below reduce to it.
+        Record r = records[record_index(slot, texel)];
 #if BENT_NORMALS
-            sum = r.xy;
-            moments = r.zw;
+        sum = r.xy;
+        moments = r.zw;
 #else
-            sum = unpack_record(r);
+        sum = unpack_record(r);
 #endif
-            weight = 1.0;
-        }
+        weight = 1.0;
 #else
         for (int dk = 0; dk < 2; ++dk) {
             int u = receiver_u(o, k0 + dk);

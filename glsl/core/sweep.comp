@@ -29,6 +29,9 @@
 #ifndef THICKNESS
 #define THICKNESS 0
 #endif
+#ifndef OCCLUDER_SAMPLES
+#define OCCLUDER_SAMPLES INTERLEAVE
+#endif
 layout(local_size_x = 64) in;
 #include "core/lines.glsl"
 
@@ -228,12 +231,12 @@ float sample_at(Orientation o, int line, int step, int phase, out ivec2 texel, o
 void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_end, int sign) {
     int axis = o.layout_.x;
     vec2 side = -float(sign) * o.direction.xy;      // where earlier samples lie, in texels
-    int stride = sign * u_sample_spacing, period = INTERLEAVE * stride;
+    int period = INTERLEAVE * sign * u_sample_spacing, stride = period / OCCLUDER_SAMPLES;
     int first = INTERLEAVE * receiver_u(o, first_k);
     int last = INTERLEAVE * receiver_u(o, last_k);
     int end = last_k == line_end ? last + stride : last + period;
     int phase = 0;                                  // samples since the last receiver
-    for (int step = first; step != end; step += stride, phase = phase + 1 == INTERLEAVE ? 0 : phase + 1) {
+    for (int step = first; step != end; step += stride, phase = phase + 1 == OCCLUDER_SAMPLES ? 0 : phase + 1) {
         ivec2 texel;
         int position;
         float z = sample_at(o, line, step, phase, texel, position);

@@ -231,7 +231,8 @@ def _sweep_orientation(o, view_z, slopes, projection, settings, normals, records
                        dtype=np.int64).reshape(-1, 2)
     lo, hi = extents[:, 0], extents[:, 1]
     receivers = np.maximum(hi - lo + 1, 0)
-    samples = np.where(receivers > 0, n * (receivers - 1) + 1, 0)     # receivers and the samples between
+    m = settings.samples_per_receiver
+    samples = np.where(receivers > 0, m * (receivers - 1) + 1, 0)     # receivers and the samples between
     if samples.size == 0 or samples.max() <= 0:
         return
     for sign in (1, -1):
@@ -243,9 +244,9 @@ def _sweep_orientation(o, view_z, slopes, projection, settings, normals, records
         top = np.zeros(o.line_count, dtype=np.int64)
         receiver_sky = np.zeros(o.line_count, dtype=bool)
         for t in range(int(samples.max())):
-            phase = t % n
+            phase = t % m
             live = lines[t < samples]
-            step = first[live] + sign * s * t
+            step = first[live] + sign * s * (n // m) * t
             position = fixed_minor(o, live, step, n)
             if phase == 0:
                 u = step // n
