@@ -12,11 +12,12 @@ void walk(Orientation o, int orientation, int line, ivec2 ks, int sign) {
     for (int k = sign > 0 ? ks.x : ks.y; k != k_end; k += sign) {
         int u = receiver_u(o, k);
         ivec2 texel = texel_of(o, u, line_row(o, line, u));
-        if (is_sky(fetch_z(texel)) || !in_output(texel)) continue;
+        float texel_z = fetch_z(texel);
+        if (is_sky(texel_z) || !in_output(texel)) continue;
         vec2 centre;
         int axis = o.layout_.x;
         float z = line_sample(axis, axis == 0 ? texel.x : texel.y, line_position(o, line, INTERLEAVE * u),
-                              axis == 0 ? texel.y : texel.x, centre);
+                              axis == 0 ? texel.y : texel.x, texel_z, centre);
         float value = view_position(centre, z).x;
         int idx = record_index(o.cell.w, texel);
         records[idx] = sign > 0 ? value : records[idx] + value;

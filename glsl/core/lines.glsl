@@ -161,12 +161,11 @@ layout(std430, binding = BINDING_SLOPES) readonly buffer Slopes { vec4 slopes[];
 // texel): exactly on the line, so that the points of one line are coplanar with the eye, as
 // the slice geometry assumes, its depth following `row`'s surface (slopes.comp) to there; SKY_Z
 // past a receding plane's horizon. Returns its view z and its position in input-texel
-// coordinates in `centre`.
-float line_sample(int axis, int x, int position, int row, out vec2 centre) {
+// coordinates in `centre`. `z`: the texel's own view z (fetch_z), which the caller has read.
+float line_sample(int axis, int x, int position, int row, float z, out vec2 centre) {
     float minor = float(position - FIX_ONE / 2) / float(FIX_ONE);    // texel-index coordinate
     centre = (axis == 0 ? vec2(float(x), minor) : vec2(minor, float(x))) + 0.5;
     ivec2 texel = axis == 0 ? ivec2(x, row) : ivec2(row, x);
-    float z = fetch_z(texel);
     float offset = minor - float(row);
     if (offset == 0.0) return z;
     vec4 s = slopes[texel.y * u_input_size.x + texel.x];

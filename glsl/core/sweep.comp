@@ -87,9 +87,8 @@ vec3 receiver_normal(ivec2 texel) {
 // the receiver stays on its surface (across an edge the depth buffer's surface is another
 // one, which its own surface would see as an occluder). Its line point where the view ray meets
 // the plane only far from the texel (near the plane's horizon).
-vec3 on_tangent_plane(ivec2 texel, vec2 centre, vec3 p) {
-    vec3 n = receiver_normal(texel);
-    vec3 anchor = view_position_at(texel, fetch_z(texel));
+vec3 on_tangent_plane(ivec2 texel, float texel_z, vec3 n, vec2 centre, vec3 p) {
+    vec3 anchor = view_position_at(texel, texel_z);
     vec3 along = view_position(centre, p.z - 1.0) - p;        // the view ray through the line point
     float across = dot(n, along);
     if (!(abs(across) > 1.0e-3 * length(n) * length(along))) return p;
@@ -102,8 +101,7 @@ vec3 on_tangent_plane(ivec2 texel, vec2 centre, vec3 p) {
 // A normal facing away from the viewer marks a back face (the inside of a surface seen through
 // a hole or crack): the side it faces is hidden from the depth buffer, so it receives no
 // occlusion (`hidden`); its slice normal is taken as edge-on.
-vec2 slice_normal(ivec2 texel, vec3 e, vec3 w, out bool hidden) {
-    vec3 n = receiver_normal(texel);
+vec2 slice_normal(vec3 n, vec3 e, vec3 w, out bool hidden) {
     float nl = length(n);
     hidden = dot(n, e) < 0.0;
     if (!(nl > 0.0) || w == vec3(0.0)) return vec2(1.0, 0.0);
@@ -254,7 +252,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
         }
         vec2 centre;
         float line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x,
-                                   centre);
+                                   z, centre);
         if (is_sky(line_z)) {
             // The line passes beyond its texel's horizon: it sees sky there. A receiver's record
             // says nothing (zero weight in the gather: V = 1 where no orientation says more).
@@ -264,6 +262,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #endif
             continue;
         }
+        float texel_z = z;
         z = line_z;
         vec3 p = view_position(centre, z);
 #if OCCLUDERS == 0
@@ -284,7 +283,8 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
         vec3 line_point = p;
         if (phase == 0 && in_output(texel) && in_records(texel)) {
 #if ESTIMATOR != 0
-            vec3 p = on_tangent_plane(texel, centre, line_point);
+            vec3 n = receiver_normal(texel);
+            vec3 p = on_tangent_plane(texel, texel_z, n, centre, line_point);
 #endif
 #if ESTIMATOR != 0 || OCCLUDERS == 1
             vec3 e = toward_eye(p);
@@ -298,7 +298,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #if ESTIMATOR == 0
             float np_len = 1.0, tangent = FIXED_TANGENT;
 #else
-            vec2 ab = slice_normal(texel, e, w, hidden);
+            vec2 ab = slice_normal(n, e, w, hidden);
             float np_len = length(ab);
             float tangent = -ab.y / np_len;
 #endif
