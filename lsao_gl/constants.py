@@ -52,12 +52,19 @@ MAX_SIZE = 8192            # texels per side: keeps every fixed-point expression
 # ---- binding points ------------------------------------------------------------------------
 # One table for the host's binds, the shaders' layout qualifiers and the GL state snapshot.
 STORAGE_BINDINGS = {"RECORDS": 0, "ORIENTATIONS": 1, "VIEW_Z": 2, "NORMALS": 3, "AUX": 4, "SEGMENTS": 5,
-                    "CHECKPOINTS": 6, "SLOPES": 7, "BENT_NORMALS": 8}
+                    "CHECKPOINTS": 6, "SLOPES": 7, "BENT_NORMALS": 8, "COUNTERS": 9}
 TEXTURE_UNITS = {"INPUT": 1, "ALBEDO": 2, "ROUGHNESS": 3,   # the app's inputs, read through the pass's sampler
                  "AUX": 4, "AUX2": 5}    # a pass's own intermediate textures (the peers' multi-stage passes)
 IMAGE_UNITS = {"OUTPUT": 0, "BENT_NORMALS": 1, "MULTI_BOUNCE": 2, "SPECULAR": 3,
                "AUX": 4, "AUX2": 5, "AUX3": 6, "AUX4": 7}    # AUX*: the peers' intermediate images
 UNIFORM_BLOCKS = {"FRAME": 0, "LINES": 1}   # per-run values (lsao_gl.uniform_block)
+
+
+# ---- work counters (benchmarks: LSAOPass.count_work) ---------------------------------------
+# What the sweep counts, per stage (glsl/core/sweep.comp COUNT_WORK): line samples through the
+# stack's upkeep, sky receivers skipped, receivers evaluated, polyline vertices walked by them
+# and those of them that rose above the horizon (the ones whose piece is integrated).
+WORK_COUNTERS = ("samples", "sky_steps", "receivers", "vertices_walked", "vertices_rising")
 
 
 def _literal(value) -> str:
@@ -81,4 +88,6 @@ def glsl_defines() -> dict:
     for prefix, table in (("BINDING_", STORAGE_BINDINGS), ("UNIT_", TEXTURE_UNITS), ("IMAGE_", IMAGE_UNITS),
                           ("BLOCK_", UNIFORM_BLOCKS)):
         defines.update({prefix + name: str(value) for name, value in table.items()})
+    defines["WORK_COUNTS"] = str(len(WORK_COUNTERS))
+    defines.update({f"WORK_{name.upper()}": str(i) for i, name in enumerate(WORK_COUNTERS)})
     return defines

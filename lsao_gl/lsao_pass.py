@@ -11,7 +11,8 @@ import numpy as np
 
 from . import layout, segments
 from .compute_pass import ComputePass
-from .constants import IMAGE_UNITS, MERGE_KERNELS, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS, glsl_float_array
+from .constants import (IMAGE_UNITS, MERGE_KERNELS, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS, WORK_COUNTERS,
+                        glsl_float_array)
 from .settings import ESTIMATORS, THICKNESS_MODES, Settings, make_settings
 from .shaders import ShaderLibrary
 from .uniform_block import LINES
@@ -153,6 +154,9 @@ class LSAOPass(ComputePass):
     def __init__(self, ctx: moderngl.Context, size, *, settings: Settings | None = None,
                  shaders: ShaderLibrary | None = None, **overrides) -> None:
         self.settings = make_settings(settings, **overrides)
+        self.count_work = False
+        """Benchmark aid: when True, each run counts the sweep's work (:meth:`work_counts`), at
+        the cost of a slower sweep variant."""
         super().__init__(ctx, size, self.settings.guard_band, shaders)
 
     @property
@@ -191,7 +195,7 @@ class LSAOPass(ComputePass):
         self._orient_buffer = self._segment_table = self._lines_block = self._checkpoints = None
         self._rotation = None
         self._set_rotation(0.0)
-        self._normals_from_depth = None      # allocated on the first run that needs it
+        self._normals_from_depth = self._counters = None      # allocated on the first run that needs them
 
     def _replace(self, name: str, new) -> None:
         old = getattr(self, name)
@@ -320,6 +324,13 @@ class LSAOPass(ComputePass):
         self._stage("slopes", slopes, ((iw + 7) // 8, (ih + 7) // 8))
         self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         variant = sweep_variant(s, source, self.segments)
+        if self.count_work:
+            if self._counters is None:
+                self._counters = self.ctx.buffer(reserve=8 * len(WORK_COUNTERS))
+                self._objects.append(self._counters)
+            self._counters.clear()
+            self._counters.bind_to_storage_buffer(STORAGE_BINDINGS["COUNTERS"])
+            variant["COUNT_WORK"] = 1
         self._bind_lines()
         if self.segments.segmented:
             state = self.shaders.compute("core/sweep.comp", SWEEP_STATE=1, **variant)
@@ -395,6 +406,16 @@ class LSAOPass(ComputePass):
         finally:
             for unit in ("ALBEDO", "ROUGHNESS"):
                 self._sampler.clear(TEXTURE_UNITS[unit])
+
+    def work_counts(self) -> dict:
+        """Benchmark aid: what the sweep did in the last run with :attr:`count_work` set, per
+        stage (``"sweep"``, and ``"sweep_state"`` when segmented): {name: count} for the names of
+        :data:`lsao_gl.constants.WORK_COUNTERS`, summed over every line and direction."""
+        if self._counters is None:
+            raise RuntimeError("work_counts needs a run with count_work = True")
+        counts = np.frombuffer(self._counters.read(), np.uint32).astype(np.int64).reshape(2, len(WORK_COUNTERS))
+        stages = ("sweep", "sweep_state") if self.segments.segmented else ("sweep",)
+        return {stage: dict(zip(WORK_COUNTERS, (int(c) for c in counts[i]))) for i, stage in enumerate(stages)}
 
     def checkpoint_depths(self) -> np.ndarray | None:
         """Benchmark aid: the stack depth stored at every segment boundary by the last run

@@ -137,3 +137,35 @@ def test_records_that_fit_no_band_are_a_clear_error(ctx, monkeypatch):
     monkeypatch.setattr(lsao_gl.LSAOPass, "_storage_block_limit", lambda self: 4096)
     with pytest.raises(ValueError, match="GL_MAX_SHADER_STORAGE_BLOCK_SIZE"):
         lsao_gl.LSAOPass(ctx, (640, 360), radius=1.0)
+
+
+@pytest.mark.parametrize("settings", [{}, dict(dense_occluders=False), dict(segment_length=9)],
+                         ids=["default", "receivers only", "segmented"])
+def test_work_counts_on_a_wall(ctx, settings):
+    """The sweep's counters (LSAOPass.count_work) on a wall facing the camera: every output pixel
+    is a receiver of one line per orientation of its set, both ways; the wall is one straight
+    piece, so a receiver walks at most its two vertices; dense occluders sample each input texel of
+    a line, receivers only every interleave-th."""
+    w, h, g = 48, 40, 4
+    depth = np.full((h + 2 * g, w + 2 * g), 5.0, np.float32)
+    tex = ctx.texture((w + 2 * g, h + 2 * g), 1, depth.tobytes(), dtype="f4")
+    try:
+        with lsao_gl.LSAOPass(ctx, (w, h), guard_band=g, **settings) as ao:
+            ao.count_work = True
+            ao.run(tex, perspective(60, w / h, 0.1, 100), linear_depth=True)
+            counts = ao.work_counts()
+            sweep = counts["sweep"]
+            assert sweep["receivers"] == 2 * ao.settings.orientation_count * w * h
+            assert sweep["receivers"] <= sweep["vertices_walked"] <= 2 * sweep["receivers"]
+            assert sweep["vertices_rising"] <= sweep["vertices_walked"] and sweep["sky_steps"] == 0
+            receivers_everywhere = 2 * ao.settings.orientation_count * (w + 2 * g) * (h + 2 * g)
+            per_receiver = sweep["samples"] / receivers_everywhere
+            assert abs(per_receiver - ao.settings.samples_per_receiver) < 0.15
+            assert ("sweep_state" in counts) == ao.segments.segmented
+            if ao.segments.segmented:    # the state stage replays the upkeep, receiving nothing
+                assert counts["sweep_state"]["receivers"] == 0 and counts["sweep_state"]["samples"] > 0
+            ao.count_work = False
+            ao.run(tex, perspective(60, w / h, 0.1, 100), linear_depth=True)
+            assert ao.read().min() >= 0.99
+    finally:
+        tex.release()

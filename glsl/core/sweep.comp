@@ -25,9 +25,13 @@
 //            the polyline breaks at steps deeper than the slab that the surface's slope does
 //            not explain
 // BENT_NORMALS 1: the records also carry the unoccluded directions' moments (gather.comp)
+// COUNT_WORK 1 (benchmarks): count the work done into the Counters buffer (LSAOPass.work_counts)
 #version 430
 #ifndef THICKNESS
 #define THICKNESS 0
+#endif
+#ifndef COUNT_WORK
+#define COUNT_WORK 0
 #endif
 #ifndef OCCLUDER_SAMPLES
 #define OCCLUDER_SAMPLES INTERLEAVE
@@ -57,6 +61,15 @@ layout(std430, binding = BINDING_CHECKPOINTS) buffer Checkpoints { vec4 checkpoi
 const float POP_TANGENT = FIXED_TANGENT;   // the paper's rule
 #else
 const float POP_TANGENT = -1.0;            // (cos to eye + 1) * F
+#endif
+
+#if COUNT_WORK
+// [stage * WORK_COUNTS + k], stage 0 the sweep, 1 the state stage; k as constants.WORK_COUNTERS names them.
+layout(std430, binding = BINDING_COUNTERS) buffer Counters { uint counters[]; };
+uint work[WORK_COUNTS];
+#define COUNT(k) work[k] += 1u
+#else
+#define COUNT(k)
 #endif
 
 struct Occluder { float elevation; float weight; float dist; };
@@ -243,6 +256,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
             // period at a time (the samples after a sky receiver go with it): the step after
             // the loop is then the same kind of sample on every line of a SIMD group.
             while (is_sky(z) && step != last) {
+                COUNT(WORK_SKY_STEPS);
                 step += period;
                 z = sample_at(o, line, step, 0, texel, position);
             }
@@ -250,6 +264,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
         } else if (is_sky(z)) {
             continue;
         }
+        COUNT(WORK_SAMPLES);
         vec2 centre;
         float line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x,
                                    z, centre);
@@ -319,7 +334,9 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
             vec4 vertex = stack[top];   // one private-array read per step: they are costly
             bool linked = vertex.w > 0.5;   // the piece from this vertex to the one below
             vec2 at = vec2(0.0), newer = vec2(0.0);   // slice coordinates: this vertex, the one above
+            COUNT(WORK_RECEIVERS);
             for (int i = 0; i < walk; ++i) {
+                COUNT(WORK_VERTICES_WALKED);
                 bool piece = i > 0 && linked;
                 if (i > 0) {
                     entry = (entry + STACK_CAPACITY - 1) % STACK_CAPACITY;
@@ -332,6 +349,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
                 at = vec2(dot(vertex.xyz - p, w), occ.elevation * occ.dist);
 #endif
                 if (occ.dist == 0.0 || !(occ.elevation > horizon)) continue;
+                COUNT(WORK_VERTICES_RISING);
 #if OCCLUDERS == 1
                 if (piece) {
                     occlusion += piece_occlusion(newer, at, horizon, occ.elevation, cg);
@@ -401,6 +419,19 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
     }
 }
 
+void store_work() {
+#if COUNT_WORK
+    for (int k = 0; k < WORK_COUNTS; ++k)
+        if (work[k] > 0u) atomicAdd(counters[SWEEP_STATE * WORK_COUNTS + k], work[k]);
+#endif
+}
+
+void start_work() {
+#if COUNT_WORK
+    for (int k = 0; k < WORK_COUNTS; ++k) work[k] = 0u;
+#endif
+}
+
 int flat_invocation() {
     int group = scrambled_group();
     return group < 0 ? -1 : group * int(gl_WorkGroupSize.x) + int(gl_LocalInvocationID.x);
@@ -411,6 +442,7 @@ int flat_invocation() {
 void main() {
     int index = flat_invocation();
     if (index < 0 || index >= 2 * u_total_lines) return;
+    start_work();
     int direction = index / u_total_lines;
     int global_line = index - direction * u_total_lines;
     ivec2 line_segments = segments[global_line];     // (first item, count)
@@ -430,6 +462,7 @@ void main() {
             store_stack(1, line_segments.x + line_segments.y - 2 - s);
         }
     }
+    store_work();
 }
 #else
 // One invocation per segment: forward from the stack stored at its start, then backward from
@@ -437,6 +470,7 @@ void main() {
 void main() {
     int index = flat_invocation();
     if (index < 0 || index >= u_segment_count) return;
+    start_work();
     ivec2 task = segments[u_total_lines + index];    // (global line, segment)
     int orientation = orientation_of_line(task.x);
     Orientation o = orientations[orientation];
@@ -455,5 +489,6 @@ void main() {
     if (k1 < ks.y) load_stack(1, item);
 #endif
     sweep(o, o.cell.w, line, k1, k0, ks.x, -1);
+    store_work();
 }
 #endif
