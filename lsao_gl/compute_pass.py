@@ -132,6 +132,28 @@ class ComputePass(abc.ABC):
             self.size = size
             self._reallocate()
 
+    def allocated_bytes(self) -> dict:
+        """GPU memory this pass holds now, in bytes, per object it created (buffers at their
+        size, textures at width x height x channels x channel bytes, mip levels included)."""
+        names = {id(v): k.lstrip("_") for k, v in vars(self).items() if isinstance(v, (moderngl.Buffer, moderngl.Texture))}
+        sizes: dict = {}
+        for i, obj in enumerate(self._objects):
+            if isinstance(obj, moderngl.Buffer):
+                size = obj.size
+            elif isinstance(obj, moderngl.Texture):
+                item = 4 if obj.depth else {"f1": 1, "f2": 2, "f4": 4, "u1": 1, "u2": 2, "u4": 4, "i1": 1, "i2": 2,
+                                           "i4": 4}[obj.dtype]
+                size = obj.width * obj.height * obj.components * item * max(1, obj.samples)
+                size = size * 4 // 3 if self._mipmapped(obj) else size
+            else:
+                continue
+            sizes[names.get(id(obj), f"{type(obj).__name__.lower()} {i}")] = size
+        return sizes
+
+    def _mipmapped(self, texture) -> bool:
+        """Whether ``texture`` holds a full mip chain (subclass hook; about 4/3 of its level 0)."""
+        return False
+
     def release(self) -> None:
         """Free everything this pass created (never the app's objects). Idempotent."""
         for obj in self._objects:

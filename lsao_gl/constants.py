@@ -27,7 +27,7 @@ GRAZING_SLOPE = 3.0
 GAUSS_NODE = 0.5773502691896258
 
 # Three texels in a row are one plane when their successive steps of affine depth (1/z, or z
-# orthographic) agree to this fraction: a line's sample then follows the plane (core/slopes.comp).
+# orthographic) agree to this fraction: a line's sample then follows the plane (core/lines.glsl slope_toward).
 PLANE_CONTINUITY = 0.05
 
 # ---- reconstruction (interleaved direction sets) --------------------------------------------
@@ -52,7 +52,7 @@ MAX_SIZE = 8192            # texels per side: keeps every fixed-point expression
 # ---- binding points ------------------------------------------------------------------------
 # One table for the host's binds, the shaders' layout qualifiers and the GL state snapshot.
 STORAGE_BINDINGS = {"RECORDS": 0, "ORIENTATIONS": 1, "VIEW_Z": 2, "NORMALS": 3, "AUX": 4, "SEGMENTS": 5,
-                    "CHECKPOINTS": 6, "SLOPES": 7, "BENT_NORMALS": 8, "COUNTERS": 9}
+                    "CHECKPOINTS": 6, "BENT_NORMALS": 8, "COUNTERS": 9}
 TEXTURE_UNITS = {"INPUT": 1, "ALBEDO": 2, "ROUGHNESS": 3,   # the app's inputs, read through the pass's sampler
                  "AUX": 4, "AUX2": 5}    # a pass's own intermediate textures (the peers' multi-stage passes)
 IMAGE_UNITS = {"OUTPUT": 0, "BENT_NORMALS": 1, "MULTI_BOUNCE": 2, "SPECULAR": 3,

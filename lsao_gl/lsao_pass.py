@@ -1,4 +1,4 @@
-"""The LSAO pass: depth in -> linearize -> (normals from depth) -> surface slopes -> sweep ->
+"""The LSAO pass: depth in -> linearize -> (normals from depth) -> sweep ->
 gather -> (reconstruct, with interleaved direction sets) -> AO out (-> lighting: multi-bounce
 and specular occlusion, only when asked)."""
 from __future__ import annotations
@@ -176,8 +176,7 @@ class LSAOPass(ComputePass):
                                          self._storage_block_limit())
         """Row bands of one sweep and gather each (one unless the records exceed a storage block)."""
         self._records = self.ctx.buffer(reserve=width * s.orientation_count * w * max(b.count for b in self.record_bands))
-        self._slopes = self.ctx.buffer(reserve=16 * self.input_size[0] * self.input_size[1])
-        self._objects += [self._records, self._slopes]
+        self._objects.append(self._records)
         self._unmerged = self._unmerged_bent = None
         if s.interleave > 1:
             self._unmerged = self.ctx.buffer(reserve=4 * w * h)
@@ -318,11 +317,6 @@ class LSAOPass(ComputePass):
             iw, ih = self.input_size
             self._stage("normals", from_depth, ((iw + 7) // 8, (ih + 7) // 8))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
-        slopes = self.shaders.compute("core/slopes.comp")
-        self._slopes.bind_to_storage_buffer(STORAGE_BINDINGS["SLOPES"])
-        iw, ih = self.input_size
-        self._stage("slopes", slopes, ((iw + 7) // 8, (ih + 7) // 8))
-        self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         variant = sweep_variant(s, source, self.segments)
         if self.count_work:
             if self._counters is None:

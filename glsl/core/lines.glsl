@@ -153,14 +153,41 @@ bool continues_plane(float a0, float a1, float a2) {
     return abs(d2 - d1) <= PLANE_CONTINUITY * max(abs(d1), abs(d2));
 }
 
-#ifndef SLOPES_PASS
-layout(std430, binding = BINDING_SLOPES) readonly buffer Slopes { vec4 slopes[]; };   // slopes.comp
+// The surface slope of a texel toward a neighbour: the change of affine depth per texel along
+// the texel's own surface. Toward a neighbour that continues the surface (depth within the
+// relative tolerance: across a convex edge the chord stays inside the solid, where extending
+// one face would raise a lip above the other; or one plane with a third texel: a plane receding
+// to the horizon changes depth by more than any tolerance from one row to the next) the slope
+// is the step to it; else, when the other side continues the surface, that side's step
+// (extrapolated: at sky, a silhouette or the input's edge); else 0 (the texel's own depth).
+// Evaluated where a line needs it, so that no stage stores it for every texel and direction.
+float depth_at(ivec2 t, out bool ok, out float z) {
+    ok = all(greaterThanEqual(t, ivec2(0))) && all(lessThan(t, u_input_size));
+    z = ok ? fetch_z(t) : SKY_Z;
+    ok = ok && !is_sky(z);
+    return ok ? affine_depth(z) : 0.0;
+}
+
+float slope_toward(ivec2 texel, ivec2 dir, float z, float a) {
+    bool out_ok, in_ok, out2_ok, in2_ok;
+    float z_out, z_in, z_out2, z_in2;
+    float a_out = depth_at(texel + dir, out_ok, z_out);
+    if (out_ok && same_surface(z, z_out)) return a_out - a;
+    float a_in = depth_at(texel - dir, in_ok, z_in);
+    float a_out2 = depth_at(texel + 2 * dir, out2_ok, z_out2);
+    if (out_ok && ((in_ok && continues_plane(a_in, a, a_out)) || (out2_ok && continues_plane(a, a_out, a_out2))))
+        return a_out - a;
+    if (!in_ok) return 0.0;
+    if (same_surface(z, z_in)) return a - a_in;
+    float a_in2 = depth_at(texel - 2 * dir, in2_ok, z_in2);
+    return in2_ok && continues_plane(a_in2, a_in, a) ? a - a_in : 0.0;
+}
 
 // The line's point at input major coordinate x and 16.16 minor `position` (line_position),
 // on the surface of input texel `row` at that major coordinate (not sky; |position - row| < 1
 // texel): exactly on the line, so that the points of one line are coplanar with the eye, as
-// the slice geometry assumes, its depth following `row`'s surface (slopes.comp) to there; SKY_Z
-// past a receding plane's horizon. Returns its view z and its position in input-texel
+// the slice geometry assumes, its depth following `row`'s surface (slope_toward) to there;
+// SKY_Z past a receding plane's horizon. Returns its view z and its position in input-texel
 // coordinates in `centre`. `z`: the texel's own view z (fetch_z), which the caller has read.
 float line_sample(int axis, int x, int position, int row, float z, out vec2 centre) {
     float minor = float(position - FIX_ONE / 2) / float(FIX_ONE);    // texel-index coordinate
@@ -168,11 +195,9 @@ float line_sample(int axis, int x, int position, int row, float z, out vec2 cent
     ivec2 texel = axis == 0 ? ivec2(x, row) : ivec2(row, x);
     float offset = minor - float(row);
     if (offset == 0.0) return z;
-    vec4 s = slopes[texel.y * u_input_size.x + texel.x];
-    vec2 pair = axis == 0 ? s.zw : s.xy;                 // along the minor axis: (toward -, toward +)
     float a = affine_depth(z);
-    float e = a + abs(offset) * (offset > 0.0 ? pair.y : pair.x);
+    ivec2 toward = (axis == 0 ? ivec2(0, 1) : ivec2(1, 0)) * (offset > 0.0 ? 1 : -1);   // along the minor axis
+    float e = a + abs(offset) * slope_toward(texel, toward, z, a);
     // Past a receding plane's horizon the line's position sees no plane: sky.
     return u_proj_w.x != 0.0 && !(e * a > 0.0) ? SKY_Z : from_affine(e);
 }
-#endif

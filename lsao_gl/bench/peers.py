@@ -81,6 +81,9 @@ class XeGTAOPass(_PeerPass):
         self._edges = ctx.texture(self.size, 1, dtype="f4")    # packed edges (8-bit values)
         self._objects += [self._mips, self._mip_sampler, self._term, self._edges]
 
+    def _mipmapped(self, texture) -> bool:
+        return texture is self._mips
+
     def _compute(self, normals) -> None:
         iw, ih = self.input_size
         prefilter = self.shaders.compute("bench/xegtao_prefilter.comp")

@@ -32,7 +32,7 @@ CONFIGS = [("K = 16, one set (the default before the sets)", BEFORE),
            ("K = 28, one set", dict(directions=28, interleave=1)),
            ("K = 32, one set", dict(directions=32, interleave=1)),
            *((f"preset {name}", dict(settings=Settings.preset(name))) for name in PRESETS)]
-STAGES = ("linearize", "normals", "slopes", "sweep_state", "sweep", "gather", "reconstruct", "total")
+STAGES = ("linearize", "normals", "sweep_state", "sweep", "gather", "reconstruct", "total")
 TIMING_SIZE, QUICK_TIMING_SIZE = (1280, 720), (320, 180)
 TOP_DOWN = dict(yaw=30, pitch=80, fov_y=50)
 TOP_DOWN_SIZE = (960, 540)                     # the CLI's default size
@@ -232,8 +232,7 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
         f"## Time per stage ({timing_size[0]}x{timing_size[1]}, ms, fastest of {1 if quick else repeats})", "",
         "The benchmark's analytic demo frame, depth only (normals reconstructed from depth), runs of all rows "
         "alternating. On llvmpipe these are CPU times: compare the ratios (last column: total against one set of "
-        "K = 16). `slopes` (planes next to the sky) and `reconstruct` (the sets' merge) are the stages the sets "
-        "and the sky fix added.", "",
+        "K = 16). `reconstruct` (the sets' merge) is the stage the sets added.", "",
         *markdown_table(["settings", *STAGES, "total / K = 16 one set"], stages), ""])
     publish(text, out)
     return 0
