@@ -241,6 +241,13 @@ class LSAOPass(ComputePass):
         self._set_rotation(frame_rotation(frame, self.settings.interleave))
         return super().run(depth, projection, normals, linear_depth=linear_depth)
 
+    def _gather_variant(self) -> dict:
+        """The gather's compile-time switches: its output (merged by the reconstruction or not)
+        and, at line and sample spacing 1, the pixel's own records in place of the taps."""
+        s = self.settings
+        return dict(shader_variant(s), RECONSTRUCT=int(s.interleave > 1),
+                    UNIT_SPACING=int(s.line_spacing == 1 and s.sample_spacing == 1))
+
     def _output_texture(self, components: int) -> moderngl.Texture:
         texture = self.ctx.texture(self.size, components, dtype="f2")
         texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
@@ -336,9 +343,7 @@ class LSAOPass(ComputePass):
         if source == APP_NORMALS:
             self._bind_normals(sweep, normals)
         merge = s.interleave > 1
-        gather = self.shaders.compute("core/gather.comp", RECONSTRUCT=int(merge),
-                                      UNIT_SPACING=int(s.line_spacing == 1 and s.sample_spacing == 1),
-                                      **shader_variant(s))
+        gather = self.shaders.compute("core/gather.comp", **self._gather_variant())
         if merge:       # the gather's outputs (the sweep binds none of these)
             self._unmerged.bind_to_storage_buffer(STORAGE_BINDINGS["AUX"])
             if self._unmerged_bent is not None:

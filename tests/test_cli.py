@@ -247,12 +247,17 @@ def test_bench_quick_runs(tmp_path, ctx, capsys):
     out = tmp_path / "bench.md"
     assert cli.main(["bench", "--quick", "--repeats", "1", "--out", str(out)]) == 0
     text = out.read_text()
-    for heading in ("Stages by resolution", "memory floor", "Radius sweep", "half sky"):
+    for heading in ("step by step", "The frontier", "What the sweep does, counted", "Bytes per", "Memory each pass",
+                    "model of the frame", "Stages by resolution", "memory floor", "Radius sweep", "half sky"):
         assert heading in text
+    # every method of the flow section has its row, and the steps that change nothing keep the error
+    for label in ("old flow", "own records", "LSAO low", "LSAO paper", "XeGTAO ultra", "HBAO+ defaults"):
+        assert label in text
+    assert (tmp_path / "images" / "frontier.png").exists()
     # the terminal gets a summary of the file, not the report, and no progress bar off a terminal
     printed, errors = capsys.readouterr()
     assert errors == ""
-    assert printed.startswith(f"wrote {out}: ") and "Stages by resolution" in printed
+    assert printed.startswith(f"wrote {out}: ") and "The analytic demo" in printed
     assert "|" not in printed and len(printed.splitlines()) < 12
 
 

@@ -17,8 +17,8 @@ from ..testing import analytic
 from ..context import create_context
 from .. import segments
 from ..lsao_pass import LSAOPass
-from ..settings import WHOLE_LINES
-from . import gpu_model
+from ..settings import WHOLE_LINES, Settings
+from . import flow, gpu_model
 from .memory_floor import MemoryFloorPass
 from .tables import machine_description, markdown_table, publish
 
@@ -118,7 +118,8 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
     for size in resolutions:
         t = bench.measure(size, memory_floor=True, radius=RADIUS, **PAPER)
         for label, mode in (("default", {}), ("paper", PAPER)):
-            segmented, whole = bench.interleaved(size, [dict(radius=RADIUS, **mode),
+            gpu_length = flow.gpu_segment_length(Settings(**mode), size, 0)     # what a large GPU would run
+            segmented, whole = bench.interleaved(size, [dict(radius=RADIUS, segment_length=gpu_length, **mode),
                                                         dict(radius=RADIUS, segment_length=WHOLE_LINES, **mode)])
             if not mode:
                 d = segmented                     # the default mode, for comparison
@@ -159,6 +160,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         t = bench.measure(knob_size, radius=RADIUS, **settings)
         knob_rows.append([label, _ms(t["sweep_total"]), _ms(t["gather"]), _ms(t.get("normals", (0.0, 0.0))), _ms(t["total"])])
     progress.close()
+    model_lines = bytes_sections(ctx, quick)
 
     spread = (max(radius_sweeps) - min(radius_sweeps)) / statistics.median(radius_sweeps)
     default_spread = (max(default_sweeps) - min(default_sweeps)) / statistics.median(default_sweeps)
@@ -169,28 +171,31 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         f"Machine: {machine_description(ctx)}; load average {load:.1f} at the start (other work on the "
         "machine slows what runs beside it: compare within one table).",
         f"Timer: {bench.timer} ({'timer queries' if bench.timer == 'gpu' else 'perf_counter around dispatch + glFinish; llvmpipe runs compute synchronously'}).",
-        f"Scene: the built-in analytic demo (floor, wall, box, sphere, pillar), K = 16, radius {RADIUS} unless stated, "
-        f"line and sample spacing 1, depth only. The first four sections time the paper's algorithm (estimator "
-        f"`paper`, occluders `largest`; the resolution and radius tables give the default mode's times "
-        f"beside it); the fifth prices each knob; the last two give what the segmented sweep launches and "
-        f"costs here, and a model of it on a large GPU. A sweep time is its state stage plus its segments. "
+        "",
+        "## The analytic demo: stages, radius, sky, knobs",
+        "",
+        f"Scene: the built-in analytic demo (floor, wall, box, sphere, pillar), the pass's defaults (K = 8 in 2x2 "
+        f"sets) and radius {RADIUS} unless stated, depth only. The first four sections time the paper's estimator "
+        f"and stack (estimator `paper`, occluders `largest`; the resolution and radius tables give the default "
+        f"mode's times beside it); the fifth prices each knob; the last gives what the segments a large GPU gets "
+        f"launch and cost here. A sweep time is its state stage plus its segments. "
         f"Median (min) of {repeats} runs after one warm-up, ms.",
         "",
-        "## Stages by resolution",
+        "### Stages by resolution",
         "",
         *markdown_table(["resolution", "linearize", "sweep", "gather", "total", "ns / pixel", "default mode: total",
                  "default / paper"], res_rows),
         "",
         f"Time per pixel varies by {100 * (max(per_px) - min(per_px)) / min(per_px):.0f} % across resolutions.",
         "",
-        "## Sweep against its memory floor",
+        "### Sweep against its memory floor",
         "",
         "The floor kernel walks the same lines, reads the same depths and writes the same records without the "
         "stack logic.",
         "",
         *markdown_table(["resolution", "sweep", "memory floor", "sweep / floor"], floor_rows),
         "",
-        f"## Radius sweep ({mid[0]}x{mid[1]}, {RADII[-1] / RADII[0]:.0f}x range)",
+        f"### Radius sweep ({mid[0]}x{mid[1]}, {RADII[-1] / RADII[0]:.0f}x range)",
         "",
         *markdown_table(["radius", "sweep", "gather", "total", "default mode: sweep", "default mode: total"], radius_rows),
         "",
@@ -199,7 +204,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         f"per step stays bounded. Whole frame: {100 * total_spread:.1f} %. The default mode pops nothing, so "
         f"the radius only enters its arithmetic: its sweep spreads {100 * default_spread:.1f} %.",
         "",
-        f"## Sky costs nothing ({mid[0]}x{mid[1]})",
+        f"### Sky costs nothing ({mid[0]}x{mid[1]})",
         "",
         *markdown_table(["frame", "linearize", "sweep", "gather", "total"],
                 [["no sky", _ms(full_t["linearize"]), _ms(full_t["sweep_total"]), _ms(full_t["gather"]), _ms(full_t["total"])],
@@ -207,7 +212,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         "",
         f"Half sky / no sky: {half_t['total'][0] / full_t['total'][0]:.2f} of the time.",
         "",
-        f"## The price of each knob ({knob_size[0]}x{knob_size[1]}, depth only: normals reconstructed where used)",
+        f"### The price of each knob ({knob_size[0]}x{knob_size[1]}, depth only: normals reconstructed where used)",
         "",
         *markdown_table(["estimator, occluders / knob", "sweep", "gather", "normals", "total"], knob_rows),
         "",
@@ -217,7 +222,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         "above); against `largest` the walk and its pieces' integrals about double the sweep (docs/accuracy.md "
         "shows what they buy).",
         "",
-        "## The segmented sweep: what each run launches",
+        "### The segmented sweep: what each run launches",
         "",
         "Invocations per stage of one run in the default mode (`LSAOPass.dispatches`: workgroups x their size), its "
         "segments (`segment_length` 0: automatic) and the stack depth stored at the segment boundaries (this "
@@ -237,9 +242,79 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
                          "sweep: segmented / whole", "frame: segmented / whole", "frame CPU time: segmented / whole"],
                         ratio_rows),
         "",
-        *gpu_model.report(float(depths[-1].mean()) if depths[-1] is not None else 1.0,
-                          f"{resolutions[-1][0]}x{resolutions[-1][1]}"),
     ]
+    lines = flow_sections(ctx, repeats, quick, out) + lines[5:] + model_lines
     text = "\n".join(lines)
     publish(text, out)
     return 0
+
+
+def flow_sections(ctx, repeats: int, quick: bool, out) -> list:
+    """The report's head: the frame step by step against the peers, and the frontier."""
+    measured = flow.measure(ctx, repeats, quick)
+    size = (320, 180) if quick else flow.TIME_SIZE
+    plot = None if out is None else Path(out).parent / "images" / "frontier.png"
+    return [
+        "# lsao_gl benchmark", "",
+        f"Machine: {machine_description(ctx)}; load average {os.getloadavg()[0]:.1f} at the start. Timer: "
+        f"{'timer queries' if ctx.info.get('GL_RENDERER', '').lower().find('llvmpipe') < 0 else 'CPU clock around each stage with glFinish (llvmpipe: these are CPU times, compare ratios)'}.",
+        "",
+        f"## The whole frame, step by step, against the peers ({size[0]}x{size[1]})", "",
+        "Every method on the same G-buffer (linear depth and normals, guard band 10 % of the smaller side), "
+        f"timed with every stage, the rounds interleaving all methods, fastest of {repeats}. The first rows are "
+        "the data flow's changes that can still be switched off, each added to the one above: the automatic "
+        "segments a large GPU gets (a state stage, checkpoints) against whole lines where the lines already fill "
+        "the device (this CPU renderer), then the gather reading the pixel's own records at unit spacing instead "
+        "of evaluating 8 candidate taps per orientation (both bit-identical); the surface-slope stage "
+        "(a vec4 per input texel, now evaluated in the sweep) is gone and cannot be timed here. "
+        "`dense_occluders=False` is a step not in the default (it loses 7 % on the Cornell box at 320x180, "
+        "docs/accuracy.md). The error column is the mean |V - V_ray-traced| on the same scene and camera at "
+        f"{flow.ERROR_SIZE[0]}x{flow.ERROR_SIZE[1]} ({flow.ERROR_RAYS} rays per pixel). `CPU time` is the "
+        "process's CPU time per frame (what other work on the machine takes does not count in it).", "",
+        *flow.frame_sections(measured, size),
+        "## The frontier: time against ray-traced error", "",
+        "Every LSAO preset beside XeGTAO's four and HBAO+ (from the tables above); a method is on the frontier "
+        "when nothing faster has a lower error.", "",
+        *flow.frontier_section(measured, plot),
+    ]
+
+
+def bytes_sections(ctx, quick: bool) -> list:
+    """The report's counted work, bytes per frame, memory per resolution and the GPU model."""
+    size = (320, 180) if quick else flow.BYTES_SIZE
+    work_rows, measured, non_sky = flow.work_and_bytes(ctx, size)
+    frames = []
+    for label, (stages, counts) in measured.items():
+        total = sum(r + w for r, w in stages.values())
+        if counts is not None:
+            ops = gpu_model.lsao_ops(counts, size[0] * size[1], stages)
+        elif label.startswith("XeGTAO"):
+            ops = gpu_model.xegtao_ops(non_sky, 3, 3)
+        else:
+            ops = gpu_model.hbao_plus_ops(non_sky)
+        frames.append((label, total, ops))
+    return [
+        f"## What the sweep does, counted ({size[0]}x{size[1]} courtyard)", "",
+        "The sweep's counters (`LSAOPass.count_work`), per non-sky output pixel: line samples through the stack's "
+        "upkeep (with dense occluders, the texels between a set's receivers too), sky receivers skipped, "
+        "receivers evaluated (one per orientation of the pixel's set and direction), polyline vertices walked "
+        "by them and those that rose above the horizon (their pieces integrated).", "",
+        *markdown_table(flow.WORK_HEADER, work_rows), "",
+        f"## Bytes per {size[0]}x{size[1]} frame, counted the same way for every method", "",
+        "Every load and store a stage's shader issues at its element's size, from the plan and the counters "
+        "above (lsao_gl/bench/traffic.py lists the sizes): bytes requested, an upper bound on what a DRAM sees "
+        "(a large GPU's L2 holds a 1080p depth buffer and serves the orientations' re-reads).", "",
+        *markdown_table(flow.BYTES_HEADER, flow.byte_rows(measured)), "",
+        "## Memory each pass holds, per resolution", "",
+        "`allocated_bytes()` of each pass (buffers and textures it created, mips included); on a GPU LSAO also "
+        "holds the checkpoints of its automatic segments (this CPU renderer sweeps whole lines and holds none).", "",
+        *markdown_table(flow.MEMORY_HEADER, flow.memory_rows(ctx)), "",
+        "## A model of the frame on two GPUs (no GPU measured)", "",
+        "From the bytes above and operation counts per unit of counted work (lsao_gl/bench/gpu_model.py, "
+        "estimates read off the shaders): the frame's memory time at the GPU's bandwidth against its arithmetic "
+        f"time at its FP32 rate ({gpu_model.H100.name}: {gpu_model.H100.fp32_tflops} TFLOPS, "
+        f"{gpu_model.H100.bandwidth_gbs:.0f} GB/s; {gpu_model.MID_RANGE.name}: {gpu_model.MID_RANGE.fp32_tflops} "
+        f"TFLOPS, {gpu_model.MID_RANGE.bandwidth_gbs:.0f} GB/s). Both are lower bounds of a frame (latency, "
+        "occupancy and divergence are not modelled); the larger says what binds first.", "",
+        *markdown_table(gpu_model.HEADER, gpu_model.report_rows(frames)), "",
+    ]

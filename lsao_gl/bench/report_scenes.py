@@ -52,6 +52,24 @@ def _crease_stairs() -> Scene:
     return Scene.from_meshes(parts, name="crease_stairs")
 
 
+def spheres_on_floor() -> tuple:
+    """(name, scene, camera) of the curved scene: 24 spheres of radii 0.15 to 1.2 resting on a
+    floor before a wall (fixed seed), seen from about 25 degrees above the floor."""
+    import trimesh.creation as tc
+    rng = np.random.default_rng(7)
+    parts = [(m.vertices, m.faces, None, None) for m in (
+        tc.box(extents=(14, 0.2, 10), transform=_t(0, -0.1, 0)), tc.box(extents=(14, 5, 0.3), transform=_t(0, 2.5, -5)))]
+    for _ in range(24):
+        r = float(rng.uniform(0.15, 1.2))
+        x, z = rng.uniform(-5.5, 5.5), rng.uniform(-4.2, 3.5)
+        parts.append((*_mesh(tc.icosphere(subdivisions=3, radius=r)), None, None))
+        parts[-1] = (parts[-1][0] + np.array([x, r, z]), *parts[-1][1:])
+    scene = Scene.from_meshes(parts, name="spheres_on_floor")
+    cam = Camera.framing(scene.bounds, yaw=10, pitch=25)
+    cam.zoom(0.42)
+    return "spheres_on_floor", scene, cam
+
+
 def _bunny_on_plane() -> Scene | None:
     return _on_plane(SHARED / "bunny.obj", "bunny_on_plane")
 

@@ -1,0 +1,95 @@
+"""Bytes per frame, counted the same way for every method: each load and store a stage's shader
+issues, at its element's size, summed over the frame (bytes requested, before any cache), from
+the pass's own plan and, for LSAO's sweep, from its work counters (LSAOPass.count_work).
+
+What a DRAM sees is less (a depth buffer re-read by every orientation stays in a large GPU's
+L2); these are the figures to compare between methods, and an upper bound on DRAM traffic.
+The per-access sizes follow the shaders (glsl/core, glsl/bench) and are listed below; the
+harness feeds every method R32F linear depth and RGB32F normals.
+"""
+from __future__ import annotations
+
+from .. import segments
+from ..constants import MERGE_KERNELS
+from ..lsao_pass import LSAOPass
+from .peers import XEGTAO_MIPS, XEGTAO_PRESETS
+
+DEPTH = 4            # a view z (R32F / float buffer)
+NORMAL = 12          # an app normal (RGB32F)
+RECORD = 8           # a cosine record: (occlusion, measure)
+ORIENTATION = 64     # the std430 Orientation struct (lines.glsl)
+SLOPE_TAPS = 1       # depths a line sample reads beside its texel on a plane (slope_toward; up to 4 at edges)
+HBAO_DIRECTIONS = 8  # glsl/bench/hbao_plus.comp
+
+
+def _rw(read: float, written: float) -> tuple:
+    return (int(read), int(written))
+
+
+def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float = 0.0) -> dict:
+    """{stage: (read, written)} of one run of ``p`` (its settings and plan as they ran) from
+    ``counts`` (:meth:`LSAOPass.work_counts` of that run), ``non_sky`` output pixels and the
+    mean stack depth stored at a segment boundary (segmented plans only)."""
+    s = p.settings
+    n_in = p.input_size[0] * p.input_size[1]
+    n_out = p.size[0] * p.size[1]
+    record = 16 if s.computes_bent_normals else RECORD if s.estimator == "cosine" else 4
+    normal = NORMAL if s.estimator != "paper" else 0
+    out = {"linearize": _rw(DEPTH * n_in, DEPTH * n_in)}
+    if "normals" in p.dispatches:
+        out["normals"] = _rw(5 * DEPTH * n_in, 16 * n_in)
+    sample = DEPTH * (1 + SLOPE_TAPS)
+    checkpoints = 0
+    if p.segments.segmented:
+        stored = int(p.segments.stored_checkpoints().sum())
+        checkpoints = stored * 16 * (1 + checkpoint_depth)
+        state = counts["sweep_state"]
+        out["sweep_state"] = _rw(state["samples"] * sample + state["sky_steps"] * DEPTH
+                                 + 2 * p.total_lines * (ORIENTATION + 8), checkpoints)
+    sweep = counts["sweep"]
+    # a receiver: its normal; the forward walk writes its record, the backward one reads and adds
+    out["sweep"] = _rw(sweep["samples"] * sample + sweep["sky_steps"] * DEPTH + sweep["receivers"] * (normal + record / 2)
+                       + p.segments.count * (ORIENTATION + 8) + checkpoints,
+                       sweep["receivers"] * record)
+    unit = s.line_spacing == 1 and s.sample_spacing == 1
+    taps = 1 if unit else 4
+    merged = s.interleave > 1
+    out["gather"] = _rw(DEPTH * n_out + non_sky * s.orientation_count * taps * (record + (0 if unit else DEPTH)),
+                        DEPTH * n_out)
+    if merged:     # each pixel's merge window: its depth, unmerged V and normal
+        window = len(MERGE_KERNELS[s.interleave]) ** 2
+        out["reconstruct"] = _rw(DEPTH * n_out + non_sky * window * (DEPTH + DEPTH + normal), DEPTH * n_out)
+    return out
+
+
+def xegtao_bytes(size, guard: int, quality: str, non_sky: int) -> dict:
+    """XeGTAO's stages (glsl/bench/xegtao_*.comp): the prefilter reads the view depth and writes
+    its mip chain; the main pass reads 5 depths (edges), the normal and 2 x steps depth samples
+    per slice, and writes its term and edges; the denoise reads 5 edges and 9 terms."""
+    w, h = size
+    n_in, n_out = (w + 2 * guard) * (h + 2 * guard), w * h
+    slices, steps = XEGTAO_PRESETS[quality]
+    mips = sum(4 ** -level for level in range(XEGTAO_MIPS))
+    return {"linearize": _rw(DEPTH * n_in, DEPTH * n_in),
+            "prefilter": _rw(DEPTH * n_in, DEPTH * mips * n_in),
+            "main": _rw(DEPTH * n_out + non_sky * (4 * DEPTH + NORMAL + slices * 2 * steps * DEPTH), 8 * n_out),
+            "denoise": _rw(n_out * (5 + 9) * 4, DEPTH * n_out)}
+
+
+def hbao_plus_bytes(size, guard: int, non_sky: int, steps: int = 4, blur_radius: int = 4) -> dict:
+    """HBAO+ (glsl/bench/hbao_plus*.comp): the AO pass reads the normal, its depth and
+    directions x steps depth samples and writes (AO, depth); each blur pass reads 2 r + 1 of
+    them and writes one."""
+    w, h = size
+    n_in, n_out = (w + 2 * guard) * (h + 2 * guard), w * h
+    taps = 2 * blur_radius + 1
+    return {"linearize": _rw(DEPTH * n_in, DEPTH * n_in),
+            "ao": _rw(DEPTH * n_out + non_sky * (NORMAL + HBAO_DIRECTIONS * steps * DEPTH), 8 * n_out),
+            "blur_x": _rw(8 * taps * n_out, 8 * n_out),
+            "blur_y": _rw(8 * taps * n_out, DEPTH * n_out)}
+
+
+def gpu_checkpoint_bytes(p: LSAOPass) -> int:
+    """The checkpoints ``p`` would hold on a large GPU (its automatic segments there)."""
+    plan = segments.plan(p.settings, p.orientations, p.input_size, 2 ** 31 - 1, segments.TARGET_INVOCATIONS)
+    return segments.checkpoint_bytes(plan.count, p.settings.stack_capacity) if plan.segmented else 0
