@@ -175,7 +175,7 @@ class Settings:
 # Chosen on docs/accuracy.md's error-vs-time frontiers (default mode: cosine, stack).
 PRESETS = {
     "low": dict(directions=6, line_spacing=2.0, sample_spacing=2, stack_capacity=8),
-    "medium": dict(directions=6),
+    "medium": dict(directions=6, dense_occluders=False),
     "high": dict(directions=8),
     "ultra": dict(directions=16, stack_capacity=32),
     "paper": dict(directions=16, estimator="paper", occluders="largest", interleave=1),
