@@ -31,6 +31,15 @@ def check_size(size) -> tuple:
     return w, h
 
 
+def check_window_depth(depth: np.ndarray) -> None:
+    """Window depth lies in [0, 1]; a finite value outside it means the input holds something
+    else (most often linear view depth), which would otherwise all be taken as sky."""
+    finite = depth[np.isfinite(depth)]
+    if finite.size and (finite.min() < 0.0 or finite.max() > 1.0):
+        raise ValueError(f"depth holds values in [{finite.min():.6g}, {finite.max():.6g}], outside window "
+                         f"depth's [0, 1]: pass linear_depth=True if it is linear view depth")
+
+
 def coprime_stride(n: int) -> int:
     """A stride coprime with n, so that i -> i * stride mod n scrambles 0..n-1 bijectively:
     near n / golden ratio, but small enough that (n - 1) * stride fits the shader's 32-bit
@@ -99,6 +108,7 @@ class ComputePass(abc.ABC):
         self._sampler = ctx.sampler(filter=(moderngl.NEAREST, moderngl.NEAREST), compare_func="",
                                     repeat_x=False, repeat_y=False)
         self._objects: list = []
+        self._window_depth_checked = False   # see run: a float texture's values, on its first run only
         self._allocate()
 
     # ---- lifetime ------------------------------------------------------------------------
@@ -130,6 +140,7 @@ class ComputePass(abc.ABC):
         size = check_size(size)
         if size != self.size:
             self.size = size
+            self._window_depth_checked = False
             self._reallocate()
 
     def release(self) -> None:
@@ -242,6 +253,11 @@ class ComputePass(abc.ABC):
         linear = self.check_depth(depth, linear_depth)
         self.check_normals(normals)
         self._check_extra(normals)
+        if not linear and not depth.depth and not self._window_depth_checked:
+            # A float texture said to hold window depth: its values are read back once, on the
+            # first run (and after a resize), not every frame.
+            check_window_depth(np.frombuffer(depth.read(), np.float16 if depth.dtype == "f2" else np.float32))
+            self._window_depth_checked = True
         self.timings, self.dispatches = {}, {}
         self._frame_block.write(FRAME.pack(self.frame_values(projection)))
         saved = glstate.snapshot()

@@ -1,23 +1,38 @@
-"""``ambient_obscurance``: the pass for numpy arrays, on a shared headless context."""
+"""``ambient_obscurance``: the pass for numpy arrays, on a headless context of the calling thread."""
 from __future__ import annotations
+
+import threading
+import weakref
 
 import moderngl
 import numpy as np
 
+from .compute_pass import check_window_depth
 from .context import check_context, create_context
 from .lsao_pass import LSAOPass
 from .projection import Projection
 from .settings import make_settings
 
-_default_ctx = None
+# A GL context is current in one thread only: each thread gets its own.
+_per_thread = threading.local()
+
+
+class _ThreadContext:
+    """Holds a thread's default context; the context is released when the thread ends (its
+    thread-local slot, the only reference, is cleared) or at interpreter exit."""
+
+    def __init__(self) -> None:
+        self.ctx = create_context()
+        weakref.finalize(self, self.ctx.release)
 
 
 def default_context() -> moderngl.Context:
-    """The headless context that ``ambient_obscurance`` makes once and reuses."""
-    global _default_ctx
-    if _default_ctx is None:
-        _default_ctx = create_context()
-    return _default_ctx
+    """The headless context that ``ambient_obscurance`` makes once per thread and reuses in that
+    thread (worker threads each get their own; it is released when the thread ends)."""
+    holder = getattr(_per_thread, "holder", None)
+    if holder is None:
+        holder = _per_thread.holder = _ThreadContext()
+    return holder.ctx
 
 
 def check_image(name: str, array, channels: int | None = None) -> np.ndarray:
@@ -42,14 +57,20 @@ def ambient_obscurance(depth: np.ndarray, projection, *, normals: np.ndarray | N
 
     depth: float (H, W), rows in GL order (row 0 = bottom); window-space depth in [0, 1]
         (``glDepthRange(0, 1)``) or, with ``linear_depth=True``, the positive view distance
-        along -z. Sky: the far-plane depth, out-of-range or non-finite values.
+        along -z. Sky: the far-plane depth and non-finite values (and linear depth <= 0).
     projection: the 4x4 matrix that produced ``depth`` (see :mod:`lsao_gl.projection`).
     normals: optional float (H, W, 3) view-space unit normals.
     settings: any :class:`lsao_gl.Settings` field; ``guard_band`` texels on each side of the
         input receive nothing, so the result is (H - 2g, W - 2g).
-    ctx: a moderngl context (4.3+) to run on; by default a shared headless one.
+    ctx: a moderngl context (4.3+) to run on; by default a headless one per thread (see
+        :func:`default_context`).
+
+    Window depth with finite values outside [0, 1] raises ValueError (it is not window depth:
+    pass ``linear_depth=True`` for linear depth).
     """
     depth = check_image("depth", depth)
+    if not linear_depth:
+        check_window_depth(depth)
     if normals is not None:
         normals = check_image("normals", normals, 3)
         if normals.shape[:2] != depth.shape:
@@ -67,6 +88,7 @@ def ambient_obscurance(depth: np.ndarray, projection, *, normals: np.ndarray | N
     with LSAOPass(ctx, (w - 2 * g, h - 2 * g), settings=s) as ao:
         depth_tex = ctx.texture((w, h), 1, depth.tobytes(), dtype="f4")
         normal_tex = None if normals is None else ctx.texture((w, h), 3, normals.tobytes(), dtype="f4")
+        ao._window_depth_checked = True       # checked above, on the array itself
         try:
             ao.run(depth_tex, projection, normal_tex, linear_depth=linear_depth)
             return ao.read()

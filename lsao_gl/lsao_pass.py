@@ -126,7 +126,9 @@ class LSAOPass(ComputePass):
             1-channel float texture of window depth (``linear_depth=False``) or of linear view
             depth, the positive distance along -z (``linear_depth=True``, the default for
             non-depth textures). Size: output size plus the guard band on each side.
-            Far-plane depth, out-of-range and non-finite values are sky.
+            Far-plane depth and non-finite values are sky (and linear depth <= 0). A float
+            texture of window depth is read back on the pass's first run (and after a resize):
+            finite values outside [0, 1] raise ValueError (pass ``linear_depth=True``).
         projection: 4x4, the matrix that produced ``depth`` (covering the guard band); see
             :mod:`lsao_gl.projection` for the convention (pyrr's works as is).
         normals: optional view-space unit normals, same size as ``depth``, 3 or 4 channels;

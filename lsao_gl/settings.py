@@ -188,8 +188,7 @@ def _check_float(name, value, low, high, low_open=False, allow_inf=False):
     value = float(value)
     if allow_inf and value == math.inf:
         return
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
-    if value < low or (low_open and value <= low) or value > high:
-        bracket = "(" if low_open else "["
-        raise ValueError(f"{name} must be in {bracket}{low}, {high}], got {value}")
+    # one range in every message: an open upper end where inf itself is refused
+    if not math.isfinite(value) or value < low or (low_open and value <= low) or value > high:
+        close = ")" if high == math.inf and not allow_inf else "]"
+        raise ValueError(f"{name} must be in {'(' if low_open else '['}{low}, {high}{close}, got {value}")

@@ -25,14 +25,66 @@ def test_sky_is_one_and_does_not_darken(ctx, demo_frame):
     assert np.abs(a[:, :40] - b[:, :40]).max() < 1e-3
 
 
-@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, -0.5, 1.5])
-def test_non_finite_and_out_of_range_depth_is_sky(ctx, demo_frame, bad):
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_depth_is_sky(ctx, demo_frame, bad):
     depth = demo_frame.depth.copy()
     depth[10:20, 10:30] = bad
     depth[::7, ::5] = bad
     v = lsao_gl.ambient_obscurance(depth, demo_frame.projection, ctx=ctx)
     assert np.isfinite(v).all() and v.min() >= 0 and v.max() <= 1
     assert (v[10:20, 10:30] == 1.0).all()
+
+
+@pytest.mark.parametrize("bad", [-0.5, 1.5])
+def test_window_depth_out_of_range_is_an_error(ctx, demo_frame, bad):
+    depth = demo_frame.depth.copy()
+    depth[10:20, 10:30] = bad
+    with pytest.raises(ValueError, match=r"outside window depth's \[0, 1\]: pass linear_depth=True"):
+        lsao_gl.ambient_obscurance(depth, demo_frame.projection, ctx=ctx)
+
+
+def test_linear_depth_without_its_flag_names_the_flag(ctx, demo_frame):
+    # Linear view depth taken as window depth used to be all sky (V = 1) without a word.
+    linear = numpy_twin.linearize(demo_frame.depth, demo_frame.projection)
+    linear = np.where(np.isfinite(linear), -linear, np.inf).astype(np.float32)   # distance along -z
+    with pytest.raises(ValueError, match="pass linear_depth=True") as info:
+        lsao_gl.ambient_obscurance(linear, demo_frame.projection, ctx=ctx)
+    assert "\n" not in str(info.value)
+    v = lsao_gl.ambient_obscurance(linear, demo_frame.projection, linear_depth=True, ctx=ctx)
+    window = lsao_gl.ambient_obscurance(demo_frame.depth, demo_frame.projection, ctx=ctx)
+    assert v.min() < 0.9 and np.abs(v - window).mean() < 2e-3
+    # The same through LSAOPass.run: a float texture said to hold window depth is read once.
+    h, w = linear.shape
+    tex = ctx.texture((w, h), 1, linear.tobytes(), dtype="f4")
+    good = ctx.texture((w, h), 1, demo_frame.depth.astype(np.float32).tobytes(), dtype="f4")
+    try:
+        with lsao_gl.LSAOPass(ctx, (w, h)) as ao:
+            with pytest.raises(ValueError, match="pass linear_depth=True"):
+                ao.run(tex, demo_frame.projection, linear_depth=False)
+            ao.run(tex, demo_frame.projection)                    # a float texture's default: linear
+            assert np.abs(ao.read() - window).mean() < 2e-3
+        with lsao_gl.LSAOPass(ctx, (w, h)) as ao:
+            ao.run(good, demo_frame.projection, linear_depth=False)
+            assert np.abs(ao.read() - window).max() < 1e-5
+    finally:
+        tex.release()
+        good.release()
+
+
+def test_ambient_obscurance_from_worker_threads(demo_frame):
+    # Worker threads used to fail with "cannot create buffer": the one shared headless context
+    # was current in another thread. Each thread now has its own, released when it ends.
+    import gc
+    from concurrent.futures import ThreadPoolExecutor
+    expected = lsao_gl.ambient_obscurance(demo_frame.depth, demo_frame.projection)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        results = list(pool.map(lambda _: lsao_gl.ambient_obscurance(demo_frame.depth, demo_frame.projection),
+                                range(4)))
+        contexts = list(pool.map(lambda _: lsao_gl.default_context(), range(2)))
+    assert all(r.tobytes() == expected.tobytes() for r in results)
+    assert lsao_gl.default_context() not in contexts
+    gc.collect()
+    assert all(type(c.mglo).__name__ == "InvalidObject" for c in contexts)   # released with their threads
 
 
 @pytest.mark.parametrize("size", [(1, 1), (1, 17), (17, 1), (2, 3), (13, 7), (31, 29), (97, 5)])

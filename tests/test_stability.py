@@ -131,6 +131,11 @@ def test_any_depth_any_settings_is_finite_and_bounded(ctx, depth, params, linear
     if use_normals:
         normals = np.zeros((h, w, 3), np.float32)
         normals[..., 2] = 1.0
+    finite = depth[np.isfinite(depth)]
+    if not linear and finite.size and (finite.min() < 0 or finite.max() > 1):   # not window depth
+        with pytest.raises(ValueError, match="linear_depth=True"):
+            lsao_gl.ambient_obscurance(depth, perspective(60, w / h, 0.1, 100), normals=normals, ctx=ctx, **params)
+        depth = np.where(np.isfinite(depth), np.clip(depth, 0, 1), depth)
     v = lsao_gl.ambient_obscurance(depth, perspective(60, w / h, 0.1, 100), normals=normals, linear_depth=linear,
                                    ctx=ctx, **params)
     assert v.shape == (h, w) and _ok(v)

@@ -17,8 +17,8 @@ DEPTH = np.full((16, 16), 0.5, np.float32)
     (dict(directions=16.0), TypeError, "integer"),
     (dict(radius=0.0), ValueError, "radius"),
     (dict(radius=-1.0), ValueError, "radius"),
-    (dict(radius=float("nan")), ValueError, "finite"),
-    (dict(radius=float("inf")), ValueError, "finite"),
+    (dict(radius=float("nan")), ValueError, "radius"),
+    (dict(radius=float("inf")), ValueError, "radius"),
     (dict(radius="big"), TypeError, "radius"),
     (dict(falloff="gaussian"), ValueError, "falloff"),
     (dict(line_spacing=0.5), ValueError, "line_spacing"),
@@ -33,6 +33,14 @@ DEPTH = np.full((16, 16), 0.5, np.float32)
 def test_bad_settings(settings, error, words):
     with pytest.raises(error, match=words):
         lsao_gl.ambient_obscurance(DEPTH, PROJ, ctx=object(), **settings)
+
+
+@pytest.mark.parametrize("value", [0.0, -1.0, float("inf"), float("-inf"), float("nan")])
+def test_radius_out_of_range_states_one_range(value):
+    # -1 and inf used to state different ranges ("(0.0, inf]" and "must be finite")
+    with pytest.raises(ValueError) as info:
+        lsao_gl.Settings(radius=value)
+    assert str(info.value) == f"radius must be in (0.0, inf), got {value}"
 
 
 @pytest.mark.parametrize("matrix, words", [
