@@ -50,6 +50,10 @@ def main(argv=None) -> int:
         from .bench import cli as bench_cli
         bench_cli.add_parser(sub)
     except MissingExtra as exc:
+        # the version needs no extra: answer it before saying what the commands need
+        version_only = argparse.ArgumentParser(prog="lsao", add_help=False)
+        version_only.add_argument("--version", action="version", version=f"lsao_gl {__version__}")
+        version_only.parse_known_args(sys.argv[1:] if argv is None else argv)
         print(f"lsao: error: {exc}", file=sys.stderr)
         return 2
     args = parser.parse_args(with_negative_values(sys.argv[1:] if argv is None else argv))

@@ -25,7 +25,7 @@ def test_render_demo_png_and_exr(tmp_path, ctx):
     ao = channels["AO"]
     assert ao.shape == (40, 64) and np.isfinite(ao).all() and 0 <= ao.min() < 0.9 and ao.max() <= 1
     z = channels["Z"]
-    assert (z[np.isfinite(z)] < 0).all()                      # view z is negative in front
+    assert (z[np.isfinite(z)] > 0).all() and (z[~np.isfinite(z)] == np.inf).all()   # distance; sky +inf
     n = np.stack([channels[f"N.{c}"] for c in "XYZ"], -1)[np.isfinite(z)]
     assert np.allclose(np.linalg.norm(n, axis=-1), 1.0, atol=2e-3)
     # The PNG is the EXR's linear colour sRGB-encoded and quantised once (top row first) ...
@@ -35,6 +35,24 @@ def test_render_demo_png_and_exr(tmp_path, ctx):
     assert np.abs(srgb_decode(codes / 255.0) - linear).max() < 0.0045     # half a code step, decoded
     # ... and the EXR is not the PNG's codes as floats.
     assert np.abs(codes / 255.0 - linear).max() > 0.1
+
+
+def test_exr_z_is_the_distance_along_the_view_axis(tmp_path, ctx):
+    # One convention (OpenEXR's): Z is the positive distance in front of the camera along its
+    # axis, in scene units, +inf for sky. It used to hold the negative view z.
+    from lsao_gl.render import Camera, load_scene
+    quad = tmp_path / "quad.obj"
+    quad.write_text("v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n")
+    exr = tmp_path / "quad.exr"
+    assert cli.main(["render", str(quad), *SMALL, "--yaw", "0", "--pitch", "0", "--zoom", "2", "--out", str(exr),
+                     "--extra-channels"]) == 0
+    z = load_exr(exr)["Z"]
+    camera = Camera.for_scene(load_scene(quad), 64 / 40, yaw=0.0, pitch=0.0)
+    camera.zoom(2.0)
+    expected = -(camera.view() @ np.array([0.0, 0.0, 0.0, 1.0]))[2]     # the plane faces the camera
+    hit = np.isfinite(z)
+    assert 100 < hit.sum() < z.size and (z[~hit] == np.inf).all()
+    assert np.abs(z[hit] / expected - 1).max() < 1e-4
 
 
 def test_exr_colour_is_linear_in_visibility(tmp_path, ctx):
@@ -176,6 +194,35 @@ def test_output_paths_are_checked_before_rendering(tmp_path, capsys, monkeypatch
         assert "cannot write in" in _one_line_error(["render", "--out", str(locked / "x.png")], capsys)
 
 
+def test_the_same_output_twice_is_an_error(tmp_path, capsys, monkeypatch):
+    # used to write the file twice without a word
+    from lsao_gl.render import cli as render_cli
+    monkeypatch.setattr(render_cli, "_load", lambda *a: pytest.fail("loaded a scene"))
+    monkeypatch.chdir(tmp_path)
+    for first, second, words in (("a.png", "a.png", "--out a.png is given twice"),
+                                 ("a.png", "./sub/../a.png", "--out sub/../a.png is given twice (as a.png)")):
+        err = _one_line_error(["render", "--size", "8x8", "--out", first, "--out", "b.exr", "--out", second], capsys)
+        assert err.startswith("lsao render: error: " + words), err
+    assert not (tmp_path / "a.png").exists()
+
+
+def test_scene_warnings_one_line_each(tmp_path, ctx):
+    # A missing material library and an unreadable texture: the render goes on, and each says
+    # so in one line (trimesh only logged them at debug level).
+    (tmp_path / "tex.mtl").write_text("newmtl m\nKd 1 0 0\nmap_Kd -bm 1 broken.png\n")
+    (tmp_path / "broken.png").write_text("not a png")
+    scene = tmp_path / "scene.obj"
+    scene.write_text("mtllib gone.mtl\nmtllib tex.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"
+                     "f 1 2 3\nf 1 3 4\n")
+    run = subprocess.run([sys.executable, "-m", "lsao_gl.cli", "render", str(scene), *SMALL, "--out",
+                          str(tmp_path / "x.png")], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0 and (tmp_path / "x.png").stat().st_size > 0, run.stderr
+    lines = run.stderr.splitlines()
+    assert len(lines) == 2 and all(line.startswith(f"lsao render: warning: {scene}: ") for line in lines), lines
+    assert "material library gone.mtl not found" in lines[0]
+    assert "texture broken.png (in tex.mtl) cannot be read" in lines[1]
+
+
 def test_missing_folders_are_made(tmp_path, ctx):
     out = tmp_path / "a" / "b" / "x.png"
     assert cli.main(["render", *SMALL, "--out", str(out)]) == 0 and out.stat().st_size > 0
@@ -201,7 +248,14 @@ def test_preset_and_overrides_reach_the_pass(tmp_path, monkeypatch):
     ("words.obj", b"hello there\nthis is no mesh\n", "malformed"),
     ("noise.stl", bytes(range(255, -1, -1)) * 8, "malformed"),
     ("inf.obj", b"v inf 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "not finite"),
-    ("huge.obj", b"v 1e39 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "beyond float32"),
+    ("huge.obj", b"v 1e39 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "beyond the +-1e+09"),
+    # within float32 but not its arithmetic: used to be four numpy warnings, then a message
+    # without the file ("projection is not invertible")
+    ("far.obj", b"v 1e38 0 0\nv 0 1e38 0\nv 0 0 1e38\nv -1e38 0 0\nf 1 2 3\nf 2 3 4\n", "beyond the +-1e+09"),
+    # used to render an empty sky image with status 0
+    ("flat.obj", b"v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\nf 1 1 2\n", "all 2 triangles are degenerate"),
+    # used to say "FileNotFoundError: model.gltf", a file the user never had
+    ("scene.gltf", b"this is not json", "not glTF JSON"),
 ])
 def test_scene_errors_name_the_path_as_given(tmp_path, capsys, monkeypatch, name, content, words):
     (tmp_path / "sub").mkdir()
@@ -212,7 +266,7 @@ def test_scene_errors_name_the_path_as_given(tmp_path, capsys, monkeypatch, name
     with warnings.catch_warnings():
         warnings.simplefilter("error")          # no numpy warning before the message
         err = _one_line_error(["render", given, "--size", "8x8", "--quiet", "--out", "a.png"], capsys)
-    assert err.startswith(f"lsao render: error: {given}: ") and words in err
+    assert err.startswith(f"lsao render: error: {given}: ") and words in err and "model.gltf" not in err
 
 
 def test_progress_only_on_a_terminal(tmp_path):

@@ -54,6 +54,14 @@ def test_cli_without_its_extra_says_so_in_one_line():
     assert result.stderr.strip().count("\n") == 0 and "[app]" in result.stderr
 
 
+def test_version_needs_no_extra():
+    # A core-only install: `lsao --version` used to fail asking for the [app] extra.
+    code = (f"import sys\nfor m in {OPTIONAL!r}: sys.modules[m] = None\n"
+            "from lsao_gl.cli import main\nsys.exit(main(['--version']))")
+    result = _python(code)
+    assert result.returncode == 0 and result.stdout.strip() == f"lsao_gl {lsao_gl.__version__}", result.stderr
+
+
 def test_every_setting_has_a_gpu_role():
     fields = {f.name for f in dataclasses.fields(lsao_gl.Settings)}
     assert set(lsao_pass.GPU_ROLES) == fields

@@ -122,6 +122,9 @@ def test_shared_scenes(name, triangles):
         pytest.skip("../shared/scenes is absent")
     scene = load_scene(path)
     assert scene.triangle_count == triangles and np.isfinite(scene.normals).all()
+    # the Cornell box names a material library that is not beside it: one warning line
+    assert scene.warnings == ((f"{path}: material library scenes/CornellBox-Original.mtl not found: default "
+                               "colours used",) if name.startswith("Cornell") else ())
     if name.startswith("Cornell"):
         # tab-separated vertices and relative indices: every wall must be there
         assert np.allclose(scene.bounds, [[-1.02, 0.0, -1.04], [1.0, 1.99, 0.99]], atol=1e-6)

@@ -26,7 +26,7 @@ def _under_xvfb(script: str, *args) -> tuple:
 
 
 def test_viewer_smoke(tmp_path):
-    facts, _ = _under_xvfb("viewer_smoke.py", str(tmp_path))
+    facts, stderr = _under_xvfb("viewer_smoke.py", str(tmp_path))
     assert facts["first_frame"] == 1
     assert facts["after_keys"] == 17                          # one frame per change, no more
     assert facts["settings"] == [12, "quadratic", "lit_no_ao", "paper", "largest", 32]   # ]: K 8 -> 12; M: cosine -> paper
@@ -44,6 +44,10 @@ def test_viewer_smoke(tmp_path):
     assert all(os.path.getsize(p) > 0 for p in facts["screenshots"])
     assert facts["bad_open"] is False and "bad.obj" in facts["message"]
     assert facts["good_open_scene"].endswith("box.obj")
+    # a failed load on the terminal too, not in the overlay only; a load's warnings likewise
+    assert f"lsao-view: error: {facts['message']}\n" in stderr
+    assert facts["warned_open"][0] and "gone.mtl not found" in facts["warned_open"][1]
+    assert "lsao-view: warning: " in stderr and "gone.mtl not found" in stderr
     assert facts["idle_frames"] == 0                          # on demand: nothing drawn while idle
     assert facts["idle_cpu_s"] < 0.2                          # and next to no CPU (measured ~0.01 s)
 

@@ -81,6 +81,9 @@ good = out / "box.obj"
 trimesh.creation.box().export(str(good))
 v._on_drop(v.window, [str(good)])
 facts["good_open_scene"] = v.scene_name
+no_library = out / "no_library.obj"
+no_library.write_text("mtllib gone.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+facts["warned_open"] = [v.open(no_library), v.message]
 v.frame()
 for _ in range(30):               # let window-system events settle
     v.poll(0.01)

@@ -88,6 +88,7 @@ class Viewer:
         if scene_path is not None:
             try:
                 scene, name = load_scene(scene_path), str(scene_path)
+                self._warn(scene)
             except SceneError as exc:
                 self._say(str(exc), error=True)
         self.scene_name = name
@@ -119,9 +120,18 @@ class Viewer:
     def invalidate(self) -> None:
         self.dirty = True
 
-    def _say(self, text: str, error: bool = False) -> None:
-        self.message, self.message_colour = text, ((255, 110, 90) if error else (160, 230, 160))
+    def _say(self, text: str, error: bool = False, warning: bool = False) -> None:
+        """Show ``text`` in the overlay; errors and warnings also go to the terminal (the overlay
+        may be hidden, or the window never seen)."""
+        if error or warning:
+            print(f"lsao-view: {'error' if error else 'warning'}: {text}", file=sys.stderr, flush=True)
+        colour = (255, 110, 90) if error else (255, 200, 90) if warning else (160, 230, 160)
+        self.message, self.message_colour = text, colour
         self.dirty = True
+
+    def _warn(self, scene) -> None:
+        for line in scene.warnings:
+            self._say(line, warning=True)
 
     def open(self, path) -> bool:
         """Load another scene; a bad file leaves the current one and shows why."""
@@ -135,6 +145,7 @@ class Viewer:
         self.scene_name = str(path)
         self.camera = self._framed(scene)
         self._say(f"opened {path} ({scene.triangle_count} triangles)")
+        self._warn(scene)
         return True
 
     def set(self, **settings) -> None:

@@ -32,6 +32,14 @@ def size_argument(text: str) -> tuple:
     return w, h
 
 
+MODE_HELP = {
+    "lit": "lit with AO (the default)", "lit_no_ao": "lit without AO", "ao": "the visibility V",
+    "depth": "view depth", "normals": "the G-buffer's view-space normals",
+    "split": "left half without AO, right half with", "bent_normals": "the pass's bent normals",
+    "multi_bounce": "lit with multi-bounce AO", "specular_occlusion": "the pass's specular occlusion",
+}
+
+
 def _number(low: float = -math.inf, high: float = math.inf, low_open: bool = False, high_open: bool = False,
             unit: str = ""):
     """An argparse type: a finite float within the given range."""
@@ -134,7 +142,11 @@ def _problem(args) -> str | None:
         return "--extra-channels adds channels to EXR files: give an --out ending in .exr"
     if args.bits is not None and ".png" not in suffixes:
         return "--bits sets the PNG bit depth (EXR is always 32-bit float): give an --out ending in .png"
+    seen = {}
     for path in args.out:
+        same = seen.setdefault(path.resolve(), path)
+        if same is not path:
+            return f"--out {path} is given twice" + ("" if str(same) == str(path) else f" (as {same})")
         problem = output_problem(path)
         if problem:
             return problem
@@ -146,12 +158,17 @@ def _problem(args) -> str | None:
 
 
 def _load(args, progress):
+    import sys
+
     from . import courtyard, load_scene
 
     if args.scene is None:
         progress("building the courtyard")
         return courtyard()
-    return load_scene(args.scene, progress=progress)
+    scene = load_scene(args.scene, progress=progress)
+    for line in scene.warnings:
+        print(f"lsao render: warning: {line}", file=sys.stderr)
+    return scene
 
 
 def _camera(args, scene):
@@ -217,7 +234,7 @@ def _render(args, progress) -> int:
             g = guard
             depth = np.frombuffer(renderer.gbuffer.depth.read(), np.float32).reshape(h + 2 * g, w + 2 * g)[g:g + h, g:g + w]
             projection = renderer.gbuffer.projection(camera.projection(w / h))
-            channels["Z"] = np.nan_to_num(Projection(projection).view_z(depth), nan=np.inf).astype(np.float32)
+            channels["Z"] = exr_depth(Projection(projection).view_z(depth))
             if renderer.last_stages.normals:
                 n = np.frombuffer(renderer.gbuffer.normals.read(), np.float16).reshape(h + 2 * g, w + 2 * g, 4)
                 n = n[g:g + h, g:g + w].astype(np.float32)
@@ -233,23 +250,35 @@ def _render(args, progress) -> int:
     return 0
 
 
+def exr_depth(view_z: np.ndarray) -> np.ndarray:
+    """The EXR ``Z`` channel: the distance in front of the camera along its view axis (-z in
+    view space, so geometry is positive, in scene units), +inf where nothing was hit (sky), as
+    OpenEXR's Z convention and most compositors read it."""
+    with np.errstate(invalid="ignore"):
+        z = -np.asarray(view_z, np.float64)
+    return np.where(np.isfinite(z) & (z > 0), z, np.inf).astype(np.float32)
+
+
 def add_parser(sub) -> None:
     """The ``render`` subcommand of ``lsao``."""
     r = sub.add_parser(
         "render", help="render a scene (OBJ, glTF/GLB, PLY, STL) with AO to PNG and/or EXR",
-        description="Render SCENE (or the built-in courtyard demo) headless. Colour modes (lit, lit_no_ao, "
-                    "split) are rendered in linear float: EXR files hold linear radiance as float R, G, B plus "
-                    "the float AO; PNG files hold the image sRGB-encoded. The debug views (ao, depth, normals) "
-                    "hold their values as they are in both. Progress is shown on a terminal only.")
+        description=f"Render SCENE (or the built-in courtyard demo) headless. Colour modes ({', '.join(COLOUR_MODES)}) "
+                    "are rendered in linear float: EXR files hold linear radiance as float R, G, B plus the float "
+                    "AO; PNG files hold the image sRGB-encoded. The data views "
+                    f"({', '.join(m for m in MODES if m not in COLOUR_MODES)}) hold their values as they are in "
+                    "both. Progress is shown on a terminal only.")
     r.add_argument("scene", nargs="?", help="scene file; omit it for the built-in courtyard")
     r.add_argument("--demo", action="store_true", help="render the built-in courtyard demo (the default without SCENE)")
     r.add_argument("--out", type=_out_path, action="append", required=True,
                    help="output file, .png or .exr (repeat for several); its folder is made if missing")
     r.add_argument("--size", type=size_argument, default=(960, 540), help=f"WxH, 1..{MAX_SIZE} each (default 960x540)")
     r.add_argument("--mode", choices=MODES, default="lit",
-                   help="lit (default), lit_no_ao, ao, depth, normals or split (left without AO, right with)")
+                   help="; ".join(f"{m}: {MODE_HELP[m]}" if m in MODE_HELP else m for m in MODES))
     r.add_argument("--bits", type=int, choices=(8, 16), default=None, help="PNG bit depth (default 8)")
-    r.add_argument("--extra-channels", action="store_true", help="EXR: add view z (Z) and normals (N.X, N.Y, N.Z)")
+    r.add_argument("--extra-channels", action="store_true",
+                   help="EXR: add Z (distance along the view axis, positive, +inf for sky) and the view-space "
+                        "normals N.X, N.Y, N.Z")
     r.add_argument("--quiet", action="store_true", help="no progress bar, even on a terminal")
     c = r.add_argument_group("camera (framed on the scene's objects, a ground plane left out)")
     c.add_argument("--yaw", type=_number(), default=30.0, help="degrees about +y (default 30)")

@@ -27,7 +27,9 @@ class SceneError(ValueError):
 # A part whose height is below this fraction of its horizontal extent is flat and horizontal
 # (a ground plane, a floor slab): it is left out of the bounds the camera frames.
 FLAT_FRACTION = 0.02
-FLOAT32_LIMIT = 1e38     # positions are stored as float32 (max ~3.4e38); leave room for arithmetic
+# Positions are float32, and so are the camera's and the depth buffer's arithmetic: the courtyard
+# scaled to 1e9 renders as at scale 1 (mean |dV| 3e-4), at 1e12 its projection is not invertible.
+COORDINATE_LIMIT = 1e9
 RADIUS_FRACTION = 0.06   # the default AO radius: this fraction of the framed bounds' diagonal
 
 
@@ -35,12 +37,15 @@ RADIUS_FRACTION = 0.06   # the default AO radius: this fraction of the framed bo
 class Scene:
     """Unindexed triangles: ``positions``, ``normals`` and ``colours`` are float32 (3T, 3),
     three rows per triangle, in world space. ``part_bounds`` (P, 2, 3): each part's
-    (min, max), the parts as the file (or code) gave them."""
+    (min, max), the parts as the file (or code) gave them. ``warnings``: one line each about
+    what the file asked for and did not get (a missing material library, an unreadable
+    texture); the scene is usable without it."""
     positions: np.ndarray
     normals: np.ndarray
     colours: np.ndarray
     name: str = "scene"
     part_bounds: np.ndarray | None = None
+    warnings: tuple = ()
 
     @property
     def triangle_count(self) -> int:
@@ -81,10 +86,11 @@ class Scene:
         return np.ascontiguousarray(np.hstack([self.positions, self.normals, self.colours]), np.float32).tobytes()
 
     @classmethod
-    def from_meshes(cls, parts, name: str = "scene", source=None, progress=None) -> "Scene":
+    def from_meshes(cls, parts, name: str = "scene", source=None, progress=None, warnings=()) -> "Scene":
         """``parts``: (vertices (V, 3), faces (F, 3), colour (3,) or None, normals (V, 3) or None).
         ``source`` names the scene in errors (default ``name``); ``progress(step)``, if given,
-        is called before each part whose normals are computed."""
+        is called before each part whose normals are computed. Raises SceneError when no
+        triangle has an area (nothing would be visible)."""
         source = name if source is None else source
         pos, nrm, col, bounds = [], [], [], []
         for vertices, faces, colour, normals in parts:
@@ -94,8 +100,10 @@ class Scene:
                 continue
             if not np.isfinite(vertices).all():     # before any arithmetic on them: no numpy warnings
                 raise SceneError(source, "vertex positions are not finite (NaN or inf)")
-            if np.abs(vertices).max() > FLOAT32_LIMIT:
-                raise SceneError(source, f"vertex positions beyond float32's range (|x| > {FLOAT32_LIMIT:.3g})")
+            peak = np.abs(vertices).max()
+            if peak > COORDINATE_LIMIT:
+                raise SceneError(source, f"vertex positions reach {peak:.3g}, beyond the +-{COORDINATE_LIMIT:.0e} "
+                                         "that float32 rendering handles: scale the scene down")
             if faces.min() < 0 or faces.max() >= len(vertices):
                 raise SceneError(source, "malformed file (a face refers to a vertex that does not exist)")
             corners = vertices[faces]                                   # (F, 3, 3)
@@ -114,8 +122,18 @@ class Scene:
             bounds.append((used.min(axis=0), used.max(axis=0)))
         if not pos:
             raise SceneError(source, "the scene has no triangles")
-        return cls(*(np.concatenate(a).astype(np.float32) for a in (pos, nrm, col)), name=name,
-                   part_bounds=np.asarray(bounds, np.float64))
+        scene = cls(*(np.concatenate(a).astype(np.float32) for a in (pos, nrm, col)), name=name,
+                    part_bounds=np.asarray(bounds, np.float64), warnings=tuple(warnings))
+        if not scene.visible_triangles():
+            raise SceneError(source, f"all {scene.triangle_count} triangles are degenerate (zero area in float32): "
+                                     "nothing visible to render")
+        return scene
+
+    def visible_triangles(self) -> int:
+        """How many triangles have a non-zero area as stored (float32)."""
+        corners = self.positions.reshape(-1, 3, 3).astype(np.float64)
+        cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+        return int(np.count_nonzero(np.any(cross != 0.0, axis=1)))
 
 
 def _corner_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -230,12 +248,16 @@ def load_scene(path, progress=None) -> Scene:
         raise SceneError(shown, "no such file" if not path.exists() else "not a file")
     if path.stat().st_size == 0:
         raise SceneError(shown, "the file is empty")
+    if path.suffix.lower() == ".gltf":
+        _check_gltf_json(shown, path.read_bytes())
     import trimesh
+    notes = []
     try:
         if path.suffix.lower() == ".obj":
             import io
             step(f"reading {path.name}")
             text = _normalised_obj(_obj_text(shown, path.read_bytes()))
+            notes = _material_warnings(shown, path.parent, text)
             step(f"parsing {path.name}")
             # split_objects: each `o` is its own part, so that a ground plane can be told apart
             loaded = trimesh.load(io.StringIO(text), file_type="obj", force="scene", process=False,
@@ -274,4 +296,49 @@ def load_scene(path, progress=None) -> Scene:
         raise
     except Exception as exc:
         raise SceneError(shown, f"unreadable geometry ({type(exc).__name__}: {exc})") from None
-    return Scene.from_meshes(parts, name=path.name, source=shown, progress=progress)
+    return Scene.from_meshes(parts, name=path.name, source=shown, progress=progress, warnings=notes)
+
+
+def _check_gltf_json(shown: str, data: bytes) -> None:
+    """A .gltf file is JSON; trimesh, failing to parse it, looks for a file named model.gltf
+    beside it and reports that one missing, a name the user never had."""
+    import json
+    try:
+        json.loads(data.decode("utf-8-sig"))
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise SceneError(shown, f"malformed file: not glTF JSON ({type(exc).__name__}: {exc})") from None
+
+
+_MTLLIB = re.compile(r"^mtllib[ \t]+(.+?)[ \t]*$", re.M)
+_TEXTURE_MAP = re.compile(r"^[ \t]*(?:map_\w+|bump|disp|decal|norm)[ \t]+(.+?)[ \t]*$", re.M | re.I)
+
+
+def _material_warnings(shown: str, folder: Path, text: str) -> list:
+    """One line per material library an OBJ names that is not there, and per texture of a
+    library that cannot be read (trimesh only logs these at debug level): the scene then
+    renders with default or base colours."""
+    found = []
+    for name in dict.fromkeys(_MTLLIB.findall(text)):
+        library = folder / name
+        if not library.is_file():
+            found.append(f"{shown}: material library {name} not found: default colours used")
+            continue
+        mtl = library.read_text(errors="replace")
+        for texture in dict.fromkeys(m.split()[-1] for m in _TEXTURE_MAP.findall(mtl)):
+            problem = _image_problem(library.parent / texture)
+            if problem:
+                found.append(f"{shown}: texture {texture} (in {name}) cannot be read ({problem}): "
+                             "the material's base colour is used")
+    return found
+
+
+def _image_problem(path: Path) -> str | None:
+    if not path.is_file():
+        return "no such file"
+    from PIL import Image, UnidentifiedImageError
+    try:
+        with Image.open(path) as image:
+            image.verify()
+    except (OSError, UnidentifiedImageError, SyntaxError, ValueError) as exc:
+        return str(exc) or type(exc).__name__
+    return None
