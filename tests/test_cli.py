@@ -194,6 +194,15 @@ def test_output_paths_are_checked_before_rendering(tmp_path, capsys, monkeypatch
         assert "cannot write in" in _one_line_error(["render", "--out", str(locked / "x.png")], capsys)
 
 
+def test_help_describes_every_mode(capsys):
+    from lsao_gl.render.renderer import MODES
+    with pytest.raises(SystemExit):
+        cli.main(["render", "--help"])
+    text = " ".join(capsys.readouterr().out.split())      # argparse wraps lines
+    described = text.split("--mode {", 1)[1].split("--bits", 1)[0]
+    assert all(f"{mode}: " in described for mode in MODES), described
+
+
 def test_the_same_output_twice_is_an_error(tmp_path, capsys, monkeypatch):
     # used to write the file twice without a word
     from lsao_gl.render import cli as render_cli
