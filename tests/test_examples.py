@@ -105,3 +105,17 @@ def _effect_in_a_window(ctx, app_target):
         fresh.release()
         assert np.array_equal(v, same)                                     # as if made at that size
     assert effect.ao is None and effect.depth is None                      # released
+
+
+def test_readme_python_runs(tmp_path, ctx):
+    # Every Python block of the README runs as written (in a fresh interpreter, headless).
+    import re
+    readme = open(os.path.join(os.path.dirname(__file__), "..", "README.md")).read()
+    blocks = re.findall(r"```python\n(.*?)```", readme, re.S)
+    assert len(blocks) >= 2
+    for block in blocks:
+        run = subprocess.run([sys.executable, "-W", "error", "-c", block], cwd=tmp_path, capture_output=True,
+                             text=True, timeout=120)
+        assert run.returncode == 0, block + run.stderr
+    assert run.stdout.startswith("(240, 320) ")               # the numpy example's shape, then its darkest V
+    assert float(run.stdout.split()[-1]) < 0.9
