@@ -253,11 +253,6 @@ class ComputePass(abc.ABC):
         linear = self.check_depth(depth, linear_depth)
         self.check_normals(normals)
         self._check_extra(normals)
-        if not linear and not depth.depth and not self._window_depth_checked:
-            # A float texture said to hold window depth: its values are read back once, on the
-            # first run (and after a resize), not every frame.
-            check_window_depth(np.frombuffer(depth.read(), np.float16 if depth.dtype == "f2" else np.float32))
-            self._window_depth_checked = True
         self.timings, self.dispatches = {}, {}
         self._frame_block.write(FRAME.pack(self.frame_values(projection)))
         saved = glstate.snapshot()
@@ -266,6 +261,8 @@ class ComputePass(abc.ABC):
             lin = self.shaders.compute("core/linearize.comp", LINEAR_DEPTH=int(linear))
             self._sampler.use(TEXTURE_UNITS["INPUT"])
             depth.use(TEXTURE_UNITS["INPUT"])
+            if not linear and not depth.depth and not self._window_depth_checked:
+                self._check_window_depth_texture(depth)
             self._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
             iw, ih = self.input_size
             self._stage("linearize", lin, ((iw + 7) // 8, (ih + 7) // 8))
@@ -280,6 +277,14 @@ class ComputePass(abc.ABC):
         if self.profile:
             self.timings["total"] = sum(self.timings.values())
         return self.visibility
+
+    def _check_window_depth_texture(self, depth: moderngl.Texture) -> None:
+        """A float colour texture (R16F / R32F, bound on the active unit) said to hold window depth
+        is read back once, on the first run (and after a resize), not every frame; a depth format
+        (also behind ``ctx.external_texture``) holds window depth by construction."""
+        if glstate.bound_texture_format() in (glstate.R16F, glstate.R32F):
+            check_window_depth(np.frombuffer(depth.read(), np.float16 if depth.dtype == "f2" else np.float32))
+        self._window_depth_checked = True
 
     def _check_extra(self, normals) -> None:
         """Subclass hook for further input checks (before any GL call)."""

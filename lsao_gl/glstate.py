@@ -41,6 +41,7 @@ IMAGE_BINDING = (0x8F3A, 0x8F3B, 0x8F3C, 0x8F3D, 0x8F3E, 0x906E)   # name, level
 SSBO_BINDING, SSBO_START, SSBO_SIZE = 0x90D3, 0x90D4, 0x90D5
 UBO_BINDING, UBO_START, UBO_SIZE = 0x8A28, 0x8A29, 0x8A2A
 TEXTURE0, TEXTURE_2D, SHADER_STORAGE_BUFFER, UNIFORM_BUFFER = 0x84C0, 0x0DE1, 0x90D2, 0x8A11
+TEXTURE_INTERNAL_FORMAT, R16F, R32F = 0x1003, 0x822D, 0x822E
 
 
 def gl_library():
@@ -76,6 +77,17 @@ def _get_i(gl, pname, index) -> int:
 def _get_i64(gl, pname, index) -> int:
     v = ctypes.c_int64(0)
     gl.glGetInteger64i_v(pname, index, ctypes.byref(v))
+    return v.value
+
+
+def bound_texture_format() -> int | None:
+    """The internal format of the 2-D texture bound on the active unit (moderngl cannot tell an
+    external depth texture from a colour one), or None without a GL library."""
+    gl = gl_library()
+    if gl is None:
+        return None
+    v = ctypes.c_int(0)
+    gl.glGetTexLevelParameteriv(TEXTURE_2D, 0, TEXTURE_INTERNAL_FORMAT, ctypes.byref(v))
     return v.value
 
 

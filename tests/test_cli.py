@@ -199,7 +199,7 @@ def test_help_describes_every_mode(capsys):
     with pytest.raises(SystemExit):
         cli.main(["render", "--help"])
     text = " ".join(capsys.readouterr().out.split())      # argparse wraps lines
-    described = text.split("--mode {", 1)[1].split("--bits", 1)[0]
+    described = text.rsplit("--mode {", 1)[1].split("--bits", 1)[0]     # the option, not the usage line
     assert all(f"{mode}: " in described for mode in MODES), described
 
 

@@ -319,22 +319,30 @@ def _material_warnings(shown: str, folder: Path, text: str) -> list:
     renders with default or base colours."""
     found = []
     for name in dict.fromkeys(_MTLLIB.findall(text)):
-        library = folder / name
-        if not library.is_file():
+        library = _beside(folder, name)
+        if library is None:
             found.append(f"{shown}: material library {name} not found: default colours used")
             continue
         mtl = library.read_text(errors="replace")
         for texture in dict.fromkeys(m.split()[-1] for m in _TEXTURE_MAP.findall(mtl)):
-            problem = _image_problem(library.parent / texture)
+            image = _beside(library.parent, texture)
+            problem = "no such file" if image is None else _image_problem(image)
             if problem:
                 found.append(f"{shown}: texture {texture} (in {name}) cannot be read ({problem}): "
                              "the material's base colour is used")
     return found
 
 
+def _beside(folder: Path, name: str) -> Path | None:
+    """The file ``name`` refers to, looked up as trimesh's resolver does (as given, without a
+    leading slash, by its base name), or None."""
+    for candidate in (name.strip(), name.strip().lstrip("/"), os.path.basename(name.strip())):
+        if (folder / candidate).is_file():
+            return folder / candidate
+    return None
+
+
 def _image_problem(path: Path) -> str | None:
-    if not path.is_file():
-        return "no such file"
     from PIL import Image, UnidentifiedImageError
     try:
         with Image.open(path) as image:
