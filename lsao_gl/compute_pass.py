@@ -32,6 +32,15 @@ def check_size(size) -> tuple:
     return w, h
 
 
+def check_window_depth(depth: np.ndarray) -> None:
+    """Window depth lies in [0, 1]; a finite value outside it means the input holds something
+    else (most often linear view depth), which would otherwise all be taken as sky."""
+    finite = depth[np.isfinite(depth)]
+    if finite.size and (finite.min() < 0.0 or finite.max() > 1.0):
+        raise ValueError(f"depth holds values in [{finite.min():.6g}, {finite.max():.6g}], outside window "
+                         f"depth's [0, 1]: pass linear_depth=True if it is linear view depth")
+
+
 def coprime_stride(n: int) -> int:
     """A stride coprime with n, so that i -> i * stride mod n scrambles 0..n-1 bijectively:
     near n / golden ratio, but small enough that (n - 1) * stride fits the shader's 32-bit
@@ -99,6 +108,7 @@ class ComputePass(abc.ABC):
         self._sampler = ctx.sampler(filter=(moderngl.NEAREST, moderngl.NEAREST), compare_func="",
                                     repeat_x=False, repeat_y=False)
         self._objects: list = []
+        self._window_depth_checked = False   # see run: a float texture's values, on its first run only
         self._allocate()
 
     # ---- lifetime ------------------------------------------------------------------------
@@ -130,6 +140,7 @@ class ComputePass(abc.ABC):
         size = check_size(size)
         if size != self.size:
             self.size = size
+            self._window_depth_checked = False
             self._reallocate()
 
     def allocated_bytes(self) -> dict:
@@ -272,6 +283,8 @@ class ComputePass(abc.ABC):
             lin = self.shaders.compute("core/linearize.comp", LINEAR_DEPTH=int(linear))
             self._sampler.use(TEXTURE_UNITS["INPUT"])
             depth.use(TEXTURE_UNITS["INPUT"])
+            if not linear and not depth.depth and not self._window_depth_checked:
+                self._check_window_depth_texture(depth)
             self._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
             iw, ih = self.input_size
             self._stage("linearize", lin, ((iw + 7) // 8, (ih + 7) // 8))
@@ -286,6 +299,14 @@ class ComputePass(abc.ABC):
         if self.profile:
             self.timings["total"] = sum(self.timings.values())
         return self.visibility
+
+    def _check_window_depth_texture(self, depth: moderngl.Texture) -> None:
+        """A float colour texture (R16F / R32F, bound on the active unit) said to hold window depth
+        is read back once, on the first run (and after a resize), not every frame; a depth format
+        (also behind ``ctx.external_texture``) holds window depth by construction."""
+        if glstate.bound_texture_format() in (glstate.R16F, glstate.R32F):
+            check_window_depth(np.frombuffer(depth.read(), np.float16 if depth.dtype == "f2" else np.float32))
+        self._window_depth_checked = True
 
     def _check_extra(self, normals) -> None:
         """Subclass hook for further input checks (before any GL call)."""
