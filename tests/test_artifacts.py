@@ -14,7 +14,7 @@ from lsao_gl.testing.streaks import PITCHES, sphere_on_floor_at_pitch, streak_re
 
 SPOKE_LIMIT = 0.005
 # The default's grazing streaks as measured when the metric was made (0.0025 to 0.0029 over the
-# pitches): a regression bound, not the goal of 0.0025 (docs/streaks.md says where it stands).
+# pitches): a regression bound, not the goal of 0.0025 (docs/spokes.md, "Grazing streaks", says where it stands).
 STREAK_BOUND = 0.0030
 
 

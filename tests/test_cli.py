@@ -339,10 +339,10 @@ def test_bench_spokes_quick(tmp_path, ctx, capsys):
     rows = [line.strip("| ").split(" | ") for line in text.splitlines()
             if line.startswith("| ") and not line.startswith("| settings")]
     spokes = {row[0]: float(row[3]) for row in rows if len(row) == 8}       # the spoke table
-    times = {row[0]: float(row[-1]) for row in rows if len(row) == 10}      # the stage table
+    times = {row[0]: float(row[-1]) for row in rows if len(row) == 9}       # the stage table
     assert set(spokes) == set(times) == {label for label, _ in CONFIGS}
     sections = {part.split("\n", 1)[0]: part for part in text.split("\n## ")[1:]}
-    for heading in ("Spoke amplitude", "Specks", "Temporal stability", "Mean error", "Time per stage"):
+    for heading in ("Spoke amplitude", "Grazing streaks", "Specks", "Temporal stability", "Mean error", "Time per stage"):
         part = next(body for title, body in sections.items() if title.startswith(heading))
         rows_here = [line for line in part.splitlines() if line.startswith("| ") and not line.startswith("| settings")]
         assert len(rows_here) == len(CONFIGS), heading

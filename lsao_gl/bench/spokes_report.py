@@ -1,7 +1,8 @@
 """``lsao bench spokes``: what the interleaved direction sets buy and what they cost.
 
 For one set of K directions and for the sets at each preset: the spoke amplitude of a sphere on
-a floor seen from above (:mod:`lsao_gl.testing.spokes`), the dark specks of the courtyard seen
+a floor seen from above (:mod:`lsao_gl.testing.spokes`), the grazing streaks of the same seen
+from a low pitch (:mod:`lsao_gl.testing.streaks`), the dark specks of the courtyard seen
 from above (:mod:`lsao_gl.testing.specks`), the frame-to-frame change of a camera moving one
 pixel per frame (:mod:`lsao_gl.bench.stability`), the mean error against the ray-traced and the
 screen-space references on the accuracy report's scenes, and the time of every stage at
@@ -20,6 +21,7 @@ from ..functional import ambient_obscurance
 from ..settings import PRESETS, Settings, make_settings
 from ..testing.specks import dark_specks, error_specks
 from ..testing.spokes import sphere_on_floor, spoke_amplitude
+from ..testing.streaks import PITCHES, sphere_on_floor_at_pitch, streak_residual
 from .benchmark import RADIUS, _Bench
 from .tables import machine_description, markdown_table, publish
 
@@ -29,6 +31,7 @@ CONFIGS = [("K = 16, one set (the default before the sets)", BEFORE),
            ("K = 8, one set", dict(directions=8, interleave=1)),
            (DEFAULT_LABEL, {}),
            ("K = 16 in 2x2 sets", dict(directions=16)),
+           ("K = 8 in 4x4 sets", dict(directions=8, interleave=4)),
            ("K = 28, one set", dict(directions=28, interleave=1)),
            ("K = 32, one set", dict(directions=32, interleave=1)),
            *((f"preset {name}", dict(settings=Settings.preset(name))) for name in PRESETS)]
@@ -181,6 +184,25 @@ def stage_rows(ctx, repeats: int, size) -> list:
             for (label, _), t in zip(CONFIGS, times)]
 
 
+STREAK_GOAL = 0.0025
+
+
+def streak_rows(ctx, size=(384, 216)) -> list:
+    """[label, residual per pitch..., worst] per configuration (lsao_gl.testing.streaks)."""
+    scenes = [sphere_on_floor_at_pitch(p, size=size) for p in PITCHES]
+    rows = []
+    for label, config in CONFIGS:
+        s = _settings(config)
+        residuals = []
+        for scene in scenes:
+            f = scene.frame
+            v = ambient_obscurance(f.depth, f.projection, normals=f.normals, ctx=ctx, settings=s.replace(radius=scene.radius))
+            residuals.append(streak_residual(v, scene).residual)
+        rows.append([label, *(f"{r:.4f}" for r in residuals), f"{max(residuals):.4f}",
+                     "yes" if max(residuals) <= STREAK_GOAL else "no"])
+    return rows
+
+
 def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int = 3, quick: bool = False) -> int:
     """Print (and write to ``out``) the report; draw the README's crop into ``image``."""
     load = os.getloadavg()[0]
@@ -189,6 +211,7 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
     speck_size = (320, 180) if quick else TOP_DOWN_SIZE
     timing_size = QUICK_TIMING_SIZE if quick else TIMING_SIZE
     spokes = spoke_rows(ctx, spoke_size)
+    streaks = streak_rows(ctx, (192, 108) if quick else (384, 216))
     truth_specks, specks, top_down = speck_rows(ctx, speck_size, rays=32 if quick else 128)
     stages = stage_rows(ctx, 1 if quick else repeats, timing_size)
     stability = stability_rows(ctx)
@@ -198,7 +221,7 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
                             ("after: K = 8 in 2x2 interleaved sets, reconstructed (the default)",
                              top_down[DEFAULT_LABEL])], crop_at(speck_size))
     text = "\n".join([
-        "# Direction sets: spokes, specks, stability, error and time", "",
+        "# Direction sets: spokes, streaks, specks, stability, error and time", "",
         f"Machine: {machine_description(ctx)}; load average {load:.1f} at the start.", "",
         f"## Spoke amplitude ({spoke_size}x{spoke_size}, a sphere on a floor seen from straight above)", "",
         "The truth is constant on every circle about the contact point; a_K and a_2K are V's angular harmonics at "
@@ -206,6 +229,14 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
         "norm; the worst harmonic is the largest of orders 1..4K (what else remains). The tests' limit is 0.005.", "",
         *markdown_table(["settings", "K", "sets n x n", "spoke amplitude", "a_K", "a_2K", "worst harmonic",
                          "ring obscurance"], spokes), "",
+        "## Grazing streaks (a sphere on a floor seen at a low pitch)", "",
+        "The fans of streaks a few sweep directions leave on a floor seen at a low angle "
+        "(`lsao render --demo --mode ao --pitch 3`). The true obscurance is constant on every circle about the "
+        "sphere's contact point; V is sampled along arcs of floor distance 1.3 to 4 sphere radii in front of the "
+        "sphere (+-70 degrees), and the figure is the RMS of V about a degree-4 fit in the arc's angle "
+        "(`lsao_gl.testing.streaks`; radius 4 sphere radii). Goal: at most "
+        f"{STREAK_GOAL} at every pitch.", "",
+        *markdown_table(["settings", *(f"pitch {p:g}" for p in PITCHES), "worst", "meets the goal"], streaks), "",
         f"## Specks (the courtyard from above, {speck_size[0]}x{speck_size[1]})", "",
         "Specks of V: pixels more than 0.2 darker than the second darkest adjacent pixel their depth continues "
         "to (`lsao_gl.testing.specks`). The ray-traced truth has such pixels itself, "
