@@ -78,10 +78,12 @@ def timed(ctx: moderngl.Context, timings: dict, name: str, fn):
 class ComputePass(abc.ABC):
     """Base of the AO passes. Subclasses allocate in :meth:`_build` (appending to
     ``_objects``, which :meth:`release` frees), provide ``radius`` and ``depth_tolerance``
-    (view units, relative), and compute in :meth:`_compute` after the depth is linearized."""
+    (view units, relative), and compute in :meth:`_compute` after the depth is linearized.
+    ``strength`` (the output's exponent, Frame block) is 1 unless a subclass applies one."""
 
     radius: float
     depth_tolerance: float
+    strength: float = 1.0
 
     def __init__(self, ctx: moderngl.Context, size, guard_band: int, shaders: ShaderLibrary | None) -> None:
         check_context(ctx)
@@ -195,7 +197,7 @@ class ComputePass(abc.ABC):
         """The fields of the ``Frame`` uniform block (lsao_gl.uniform_block.FRAME)."""
         return dict(projection.uniforms(), u_input_size=self.input_size, u_output_size=self.size,
                     u_guard=self.guard_band, u_far_depth=projection.far_depth, u_radius=self.radius,
-                    u_depth_tolerance=self.depth_tolerance)
+                    u_depth_tolerance=self.depth_tolerance, u_strength=self.strength)
 
     @staticmethod
     def _set(program, values: dict) -> None:

@@ -39,6 +39,7 @@ GPU_ROLES = {
     "bent_normals": ("layout", "variant"),   # wider records, an output texture
     "multi_bounce": ("layout", "variant"),   # the lighting stage and its output
     "specular_occlusion": ("layout", "variant"),
+    "strength": ("block",),                  # applied by the last stage, which runs when != 1
 }
 
 # Where the receiver normals come from (the sweep's NORMALS switch).
@@ -160,6 +161,10 @@ class LSAOPass(ComputePass):
     @property
     def depth_tolerance(self) -> float:
         return self.settings.depth_tolerance
+
+    @property
+    def strength(self) -> float:
+        return self.settings.strength
 
     def _build(self) -> None:
         s = self.settings
@@ -359,7 +364,7 @@ class LSAOPass(ComputePass):
             if self.bent_normals is not None:
                 self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)
             self._stage("reconstruct", reconstruct, self._tile_groups())
-        if s.multi_bounce or s.specular_occlusion:
+        if s.multi_bounce or s.specular_occlusion or s.strength != 1.0:
             self.ctx.memory_barrier(moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
             self._lighting(source, normals)
 
@@ -369,14 +374,15 @@ class LSAOPass(ComputePass):
         rough_map = isinstance(roughness, moderngl.Texture)
         program = self.shaders.compute("core/lighting.comp", MULTI_BOUNCE=int(s.multi_bounce),
                                        SPECULAR_OCCLUSION=int(s.specular_occlusion), NORMALS=source,
-                                       ROUGHNESS_TEXTURE=int(rough_map))
-        self.visibility.bind_to_image(IMAGE_UNITS["OUTPUT"], read=True, write=False)
+                                       ROUGHNESS_TEXTURE=int(rough_map), BENT_NORMALS=int(s.computes_bent_normals))
+        self.visibility.bind_to_image(IMAGE_UNITS["OUTPUT"], read=True, write=True)   # V^strength in place
+        if self.bent_normals is not None:
+            self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=True, write=True)
         if s.multi_bounce:
             self._sampler.use(TEXTURE_UNITS["ALBEDO"])
             albedo.use(TEXTURE_UNITS["ALBEDO"])
             self.multi_bounce.bind_to_image(IMAGE_UNITS["MULTI_BOUNCE"], read=False, write=True)
         if s.specular_occlusion:
-            self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=True, write=False)
             self.specular_occlusion.bind_to_image(IMAGE_UNITS["SPECULAR"], read=False, write=True)
             if rough_map:
                 self._sampler.use(TEXTURE_UNITS["ROUGHNESS"])

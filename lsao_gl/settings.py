@@ -12,6 +12,7 @@ THICKNESS_MODES = ("absolute", "relative")
 MAX_DIRECTIONS = 64
 WHOLE_LINES = 8192    # a segment_length no line exceeds (the size limit): one invocation per line
 INTERLEAVES = (1, 2, 4)
+MAX_STRENGTH = 8.0
 # The fields that take one of a few names (the CLI and the viewer offer these).
 SETTING_CHOICES = {"falloff": FALLOFFS, "estimator": ESTIMATORS, "occluders": OCCLUDER_MODES,
                    "thickness_mode": THICKNESS_MODES}
@@ -77,6 +78,11 @@ class Settings:
         its own fraction of 2 pi / K (its cell's sub-image is swept with them, the line work
         staying that of one set), and an edge-aware reconstruction merges the block: n^2 K
         directions without the K-fold spokes of one set. 1: one set, no reconstruction.
+    strength: the exponent p of the output, V -> V^p (XeGTAO's final power, HBAO+'s power
+        exponent): > 1 darkens the occluded parts, < 1 lightens them, sky and unoccluded
+        surfaces stay 1. Applied once, after V is final, so bent normals' w, multi-bounce and
+        specular occlusion all use the same V^p. 1 (default): V as computed, bit for bit (the
+        stage that applies it does not run). (0, 8].
     """
 
     directions: int = 8
@@ -96,6 +102,7 @@ class Settings:
     bent_normals: bool = False
     multi_bounce: bool = False
     specular_occlusion: bool = False
+    strength: float = 1.0
 
     def __post_init__(self) -> None:
         _check_int("directions", self.directions, 2, MAX_DIRECTIONS)
@@ -116,6 +123,7 @@ class Settings:
         if self.occluders not in OCCLUDER_MODES:
             raise ValueError(f"occluders must be one of {OCCLUDER_MODES}, got {self.occluders!r}")
         _check_int("segment_length", self.segment_length, 0, WHOLE_LINES)
+        _check_float("strength", self.strength, 0.0, MAX_STRENGTH, low_open=True)
         _check_float("thickness", self.thickness, 0.0, math.inf, allow_inf=True)
         if self.thickness_mode not in THICKNESS_MODES:
             raise ValueError(f"thickness_mode must be one of {THICKNESS_MODES}, got {self.thickness_mode!r}")

@@ -70,6 +70,7 @@ FRAME = UniformBlock("Frame", UNIFORM_BLOCKS["FRAME"], [
     ("float", "u_far_depth", "window depth of the far plane: 1 (standard) or 0 (reversed Z)"),
     ("float", "u_radius", "falloff radius, view-space units"),
     ("float", "u_depth_tolerance", "relative view-depth difference treated as another surface"),
+    ("float", "u_strength", "the output's exponent: V -> V^strength (1: unchanged)"),
 ], "core/frame_block.glsl")
 
 # The line layout of the LSAO pass (lsao_gl.layout).

@@ -8,6 +8,7 @@ frame being drawn otherwise.
 """
 from __future__ import annotations
 
+import math
 import signal
 import socket
 import sys
@@ -23,7 +24,7 @@ from lsao_gl.render.image_io import save_image
 from lsao_gl.render.renderer import COLOUR_MODES, MODES, Renderer
 from lsao_gl.render import Camera, SceneError, courtyard, load_scene
 
-from lsao_gl.settings import MAX_DIRECTIONS, PRESETS, SETTING_CHOICES, Settings
+from lsao_gl.settings import MAX_DIRECTIONS, MAX_STRENGTH, PRESETS, SETTING_CHOICES, Settings
 
 from .overlay import TextOverlay
 
@@ -31,7 +32,7 @@ DIRECTIONS = tuple(k for k in (4, 8, 12, 16, 24, 32, 48, 64) if k <= MAX_DIRECTI
 HELP = [
     "1-9 display mode (lit, lit without AO, AO, depth, normals, split, bent normals, multi-bounce, "
     "specular occlusion)   A  AO on/off",
-    "T  thickness prior (off, 0.25 R, 0.5 R, 1 R)",
+    "T  thickness prior (off, 0.25 R, 0.5 R, 1 R)   ; '  strength (V^p)",
     "[ ]  directions   - =  radius   F  falloff   N  normals   G  guard band   P  perspective/ortho",
     f"M  estimator ({', '.join(SETTING_CHOICES['estimator'])})   "
     f"O  occluders ({', '.join(SETTING_CHOICES['occluders'])})   , .  stack capacity",
@@ -52,6 +53,15 @@ def _next_thickness(s: Settings) -> float:
     steps = [f * s.radius for f in THICKNESS_STEPS]
     later = [t for t in steps if t > s.thickness * (1 + 1e-6)] if s.has_thickness else steps
     return later[0] if later else float("inf")
+
+
+STRENGTH_STEP = 1.25   # the ; and ' keys scale the strength by this, within (0, MAX_STRENGTH]
+
+
+def _next_strength(strength: float, up: bool) -> float:
+    """The next strength on a geometric ladder through 1 (so 1, the default, is always met again)."""
+    steps = round(math.log(strength, STRENGTH_STEP)) + (1 if up else -1)
+    return min(MAX_STRENGTH, max(STRENGTH_STEP ** -12, STRENGTH_STEP ** steps))
 
 
 class Viewer:
@@ -169,7 +179,7 @@ class Viewer:
         lines = [f"{self.scene_name}   mode {self.mode}   {'ortho' if self.camera.orthographic else 'perspective'}"
                  f"   {'fly' if self.fly else 'orbit'}",
                  f"K {s.directions}   radius {s.radius:.3g}   {s.falloff}   {s.estimator}/{s.occluders} "
-                 f"(capacity {s.stack_capacity})   normals {'G-buffer' if r.use_normals else 'from depth'}"
+                 f"(capacity {s.stack_capacity})   strength {s.strength:.3g}   normals {'G-buffer' if r.use_normals else 'from depth'}"
                  f"   guard band {s.guard_band}   thickness "
                  + (f"{s.thickness:.3g} {s.thickness_mode}" if s.has_thickness else "off"),
                  "ms (" + ("GPU timer queries" if r.timer == "gpu" else "CPU clock, software GL") + "): "
@@ -254,6 +264,8 @@ class Viewer:
             self.set(directions=DIRECTIONS[i])
         elif key in (glfw.KEY_MINUS, glfw.KEY_EQUAL):
             self.set(radius=s.radius * (1.25 if key == glfw.KEY_EQUAL else 0.8))
+        elif key in (glfw.KEY_SEMICOLON, glfw.KEY_APOSTROPHE):
+            self.set(strength=_next_strength(s.strength, up=key == glfw.KEY_APOSTROPHE))
         elif key == glfw.KEY_M:
             self.set(estimator=_next_choice("estimator", s.estimator))
         elif key == glfw.KEY_O:

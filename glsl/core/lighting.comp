@@ -1,5 +1,8 @@
-// Pass 4 (lighting, only when asked): what an ambient term needs besides V, from V and the bent
-// normal of the gather. One 8x8 tile per workgroup.
+// Pass 5 (the last, only when asked): the strength, then what an ambient term needs besides V,
+// from V and the bent normal. One 8x8 tile per workgroup. The strength (V -> V^u_strength) is
+// applied here because every setting's V is final by now (the gather's without interleaving,
+// the reconstruction's with it), so bent normals' w and the lighting outputs below all see the
+// same V; at 1 the host skips a stage that would only copy.
 //
 // MULTI_BOUNCE        the GTAO paper's cubic fit of multi-bounce visibility from V and the
 //                     app's albedo (Jimenez et al. 2016, fitted to ray-traced interreflections)
@@ -9,17 +12,20 @@
 //                     the cap intersection is the smooth approximation of Oat and Sander 2007
 // ROUGHNESS_TEXTURE   1: roughness per texel (red channel), 0: the uniform u_roughness
 // NORMALS             1 the app's normal texture, 2 reconstructed from depth (normals.comp)
+// BENT_NORMALS        1: the bent-normal output exists (its w is V)
 #version 430
 layout(local_size_x = 64) in;
 #include "core/view.glsl"
 
-layout(r32f, binding = IMAGE_OUTPUT) uniform readonly image2D u_visibility;
+layout(r32f, binding = IMAGE_OUTPUT) uniform image2D u_visibility;
+#if BENT_NORMALS
+layout(rgba16f, binding = IMAGE_BENT_NORMALS) uniform image2D u_bent_normals;
+#endif
 #if MULTI_BOUNCE
 layout(binding = UNIT_ALBEDO) uniform sampler2D u_albedo;
 layout(rgba16f, binding = IMAGE_MULTI_BOUNCE) uniform writeonly image2D u_multi_bounce;
 #endif
 #if SPECULAR_OCCLUSION
-layout(rgba16f, binding = IMAGE_BENT_NORMALS) uniform readonly image2D u_bent_normals;
 layout(r16f, binding = IMAGE_SPECULAR) uniform writeonly image2D u_specular;
 #if ROUGHNESS_TEXTURE
 layout(binding = UNIT_ROUGHNESS) uniform sampler2D u_roughness_map;
@@ -74,6 +80,13 @@ void main() {
     if (any(greaterThanEqual(pixel, u_output_size))) return;
     ivec2 texel = pixel + u_guard;
     float v = imageLoad(u_visibility, pixel).r;
+    if (u_strength != 1.0) {
+        v = pow(v, u_strength);
+        imageStore(u_visibility, pixel, vec4(v));
+#if BENT_NORMALS
+        imageStore(u_bent_normals, pixel, vec4(imageLoad(u_bent_normals, pixel).xyz, v));
+#endif
+    }
 #if MULTI_BOUNCE
     vec3 albedo = clamp(texelFetch(u_albedo, texel, 0).rgb, 0.0, 1.0);
     imageStore(u_multi_bounce, pixel, vec4(multi_bounce(v, albedo), v));
