@@ -17,6 +17,7 @@ from .shaders import ShaderLibrary
 from .uniform_block import FRAME
 
 _NORMAL_DTYPES = ("f1", "f2", "f4")
+MAX_DEPTH_SAMPLES = 16   # the samples of a multisampled depth input (resolved to the nearest)
 
 
 def check_size(size) -> tuple:
@@ -162,8 +163,8 @@ class ComputePass(abc.ABC):
         """Validate a depth input; returns whether it holds linear view depth."""
         if not isinstance(depth, moderngl.Texture):
             raise TypeError(f"depth must be a moderngl.Texture, got {type(depth).__name__}")
-        if depth.samples:
-            raise ValueError("multisampled depth is not supported: resolve it first")
+        if depth.samples and (depth.samples & (depth.samples - 1) or depth.samples > MAX_DEPTH_SAMPLES):
+            raise ValueError(f"a multisampled depth input must have 2, 4, 8 or 16 samples, got {depth.samples}")
         if depth.size != self.input_size:
             raise ValueError(f"depth is {depth.size[0]}x{depth.size[1]}, expected {self.input_size[0]}x"
                              f"{self.input_size[1]} (output {self.size[0]}x{self.size[1]} plus a guard band "
@@ -249,7 +250,7 @@ class ComputePass(abc.ABC):
         saved = glstate.snapshot()
         try:
             self._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
-            lin = self.shaders.compute("core/linearize.comp", LINEAR_DEPTH=int(linear))
+            lin = self.shaders.compute("core/linearize.comp", LINEAR_DEPTH=int(linear), SAMPLES=depth.samples)
             self._sampler.use(TEXTURE_UNITS["INPUT"])
             depth.use(TEXTURE_UNITS["INPUT"])
             self._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])

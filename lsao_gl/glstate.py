@@ -41,6 +41,7 @@ IMAGE_BINDING = (0x8F3A, 0x8F3B, 0x8F3C, 0x8F3D, 0x8F3E, 0x906E)   # name, level
 SSBO_BINDING, SSBO_START, SSBO_SIZE = 0x90D3, 0x90D4, 0x90D5
 UBO_BINDING, UBO_START, UBO_SIZE = 0x8A28, 0x8A29, 0x8A2A
 TEXTURE0, TEXTURE_2D, SHADER_STORAGE_BUFFER, UNIFORM_BUFFER = 0x84C0, 0x0DE1, 0x90D2, 0x8A11
+TEXTURE_2D_MULTISAMPLE, TEXTURE_BINDING_2D_MULTISAMPLE = 0x9100, 0x9104   # a multisampled depth input
 
 
 def gl_library():
@@ -91,7 +92,8 @@ def snapshot(texture_units=tuple(TEXTURE_UNITS.values()), image_units=tuple(IMAG
              "buffers": {}, "blocks": {}}
     for unit in texture_units:
         gl.glActiveTexture(TEXTURE0 + unit)
-        state["units"][unit] = (_get(gl, TEXTURE_BINDING_2D), _get(gl, SAMPLER_BINDING))
+        state["units"][unit] = (_get(gl, TEXTURE_BINDING_2D), _get(gl, SAMPLER_BINDING),
+                                _get(gl, TEXTURE_BINDING_2D_MULTISAMPLE))
     gl.glActiveTexture(state["active"])
     for unit in image_units:
         state["images"][unit] = tuple(_get_i(gl, p, unit) for p in IMAGE_BINDING)
@@ -112,9 +114,10 @@ def restore(state: dict | None) -> None:
     gl = gl_library()
     program = state["program"]
     gl.glUseProgram(program if program and gl.glIsProgram(program) else 0)
-    for unit, (texture, sampler) in state["units"].items():
+    for unit, (texture, sampler, multisampled) in state["units"].items():
         gl.glActiveTexture(TEXTURE0 + unit)
         gl.glBindTexture(TEXTURE_2D, texture if texture and gl.glIsTexture(texture) else 0)
+        gl.glBindTexture(TEXTURE_2D_MULTISAMPLE, multisampled if multisampled and gl.glIsTexture(multisampled) else 0)
         gl.glBindSampler(unit, sampler if sampler and gl.glIsSampler(sampler) else 0)
     gl.glActiveTexture(state["active"])
     for unit, (name, level, layered, layer, access, fmt) in state["images"].items():

@@ -127,6 +127,9 @@ class LSAOPass(ComputePass):
             1-channel float texture of window depth (``linear_depth=False``) or of linear view
             depth, the positive distance along -z (``linear_depth=True``, the default for
             non-depth textures). Size: output size plus the guard band on each side.
+            Either may be multisampled (2 to 16 samples, an MSAA app's own target): each
+            pixel takes the nearest of its samples that is not sky (the surface in front:
+            an average would lie on no surface, a floating ridge along every silhouette).
             Far-plane depth, out-of-range and non-finite values are sky.
         projection: 4x4, the matrix that produced ``depth`` (covering the guard band); see
             :mod:`lsao_gl.projection` for the convention (pyrr's works as is).

@@ -90,7 +90,7 @@ def ao(ctx):
     (lambda ctx: ctx.texture((16, 16), 1, dtype="f1"), ValueError, "float"),
     (lambda ctx: ctx.texture((16, 16), 3, dtype="f4"), ValueError, "1-channel"),
     (lambda ctx: ctx.texture((17, 16), 1, dtype="f4"), ValueError, "expected 16x16"),
-    (lambda ctx: ctx.depth_texture((16, 16), samples=4), ValueError, "multisampled"),
+    (lambda ctx: ctx.texture((16, 16), 4, dtype="f4", samples=4), ValueError, "1-channel"),   # MSAA depth is accepted
     (lambda ctx: ctx.buffer(reserve=64), TypeError, "moderngl.Texture"),
 ])
 def test_bad_depth_textures(ctx, ao, make, error, words):
