@@ -12,12 +12,13 @@ from .context import ContextError, create_context
 from .functional import ambient_obscurance, default_context
 from .lsao_pass import LSAOPass
 from .projection import Projection, look_at, orthographic, perspective, with_guard_band
+from .radius import suggest_radius
 from .settings import PRESETS, Settings
 from .shaders import ShaderError, ShaderLibrary
 
 __all__ = [
     "ContextError", "create_context", "ambient_obscurance", "default_context", "LSAOPass",
     "Projection", "look_at", "orthographic", "perspective", "with_guard_band", "PRESETS", "Settings",
-    "ShaderError", "ShaderLibrary",
+    "ShaderError", "ShaderLibrary", "suggest_radius",
 ]
 __version__ = "0.2.0"

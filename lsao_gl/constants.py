@@ -14,6 +14,10 @@ SKY_Z = 1.0e30
 # A view z (or linear depth) whose magnitude reaches this, or NaN, is sky.
 SKY_LIMIT = 1.0e29
 
+# A radius to start from: this fraction of the diagonal of what the view shows (the renderer's
+# framed objects, lsao_gl.render.Scene.default_radius; the visible surface, suggest_radius).
+RADIUS_FRACTION = 0.06
+
 # ---- sweep ---------------------------------------------------------------------------------
 # The paper's fixed tangent of the depth-only estimator (sine of the tangent's elevation).
 FIXED_TANGENT = -0.85

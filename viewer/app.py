@@ -17,7 +17,9 @@ import time
 from pathlib import Path
 
 import moderngl
+import numpy as np
 
+from lsao_gl import suggest_radius
 from lsao_gl.cli import OneLineParser, with_negative_values
 from lsao_gl.render.cli import size_argument
 from lsao_gl.render.image_io import save_image
@@ -33,7 +35,7 @@ HELP = [
     "1-9 display mode (lit, lit without AO, AO, depth, normals, split, bent normals, multi-bounce, "
     "specular occlusion)   A  AO on/off",
     "T  thickness prior (off, 0.25 R, 0.5 R, 1 R)   ; '  strength (V^p)",
-    "[ ]  directions   - =  radius   F  falloff   N  normals   G  guard band   P  perspective/ortho",
+    "[ ]  directions   - =  radius   V  radius from the view   F  falloff   N  normals   G  guard band   P  perspective/ortho",
     f"M  estimator ({', '.join(SETTING_CHOICES['estimator'])})   "
     f"O  occluders ({', '.join(SETTING_CHOICES['occluders'])})   , .  stack capacity",
     "Tab  orbit/fly (fly: W A S D Q E)   R  reset camera   C  screenshot (PNG + EXR)   H  hide/show these keys   Esc  quit",
@@ -155,6 +157,22 @@ class Viewer:
             self._say(str(exc), error=True)
         self.dirty = True
 
+    def radius_from_view(self) -> None:
+        """Set the radius that :func:`lsao_gl.suggest_radius` proposes for what the view shows
+        now (6 % of the visible surface's box), e.g. after zooming in on a detail."""
+        r = self.renderer
+        w, h = r.size
+        r.render(self.camera, "depth")
+        depth = r.gbuffer.depth
+        depth = np.frombuffer(depth.read(), np.float32).reshape(depth.size[1], depth.size[0])
+        try:
+            radius = suggest_radius(depth, r.gbuffer.projection(self.camera.projection(w / h)))
+        except ValueError as exc:        # nothing in view
+            self._say(str(exc), error=True)
+            return
+        self.set(radius=radius)
+        self._say(f"radius {radius:.3g} from the view")
+
     def screenshot(self) -> list:
         """Write the current view as PNG and EXR, rendered again into the renderer's float
         target: the EXR holds linear radiance (and the float AO), the PNG the same image
@@ -266,6 +284,8 @@ class Viewer:
             self.set(radius=s.radius * (1.25 if key == glfw.KEY_EQUAL else 0.8))
         elif key in (glfw.KEY_SEMICOLON, glfw.KEY_APOSTROPHE):
             self.set(strength=_next_strength(s.strength, up=key == glfw.KEY_APOSTROPHE))
+        elif key == glfw.KEY_V:
+            self.radius_from_view()
         elif key == glfw.KEY_M:
             self.set(estimator=_next_choice("estimator", s.estimator))
         elif key == glfw.KEY_O:

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..constants import RADIUS_FRACTION
+
 EXTENSIONS = (".obj", ".gltf", ".glb", ".ply", ".stl", ".off")
 DEFAULT_COLOUR = (0.8, 0.8, 0.8)
 CREASE_ANGLE = 40.0   # degrees: corners whose face turns more than this from the smooth normal get the face's
@@ -28,7 +30,6 @@ class SceneError(ValueError):
 # (a ground plane, a floor slab): it is left out of the bounds the camera frames.
 FLAT_FRACTION = 0.02
 FLOAT32_LIMIT = 1e38     # positions are stored as float32 (max ~3.4e38); leave room for arithmetic
-RADIUS_FRACTION = 0.06   # the default AO radius: this fraction of the framed bounds' diagonal
 
 
 @dataclass
