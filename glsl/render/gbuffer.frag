@@ -1,6 +1,7 @@
 #version 430
 in vec3 v_normal;
 in vec3 v_colour;
+in vec2 v_uv;
 in float v_view_depth;
 // Linear view depth in float32: 24-bit window depth quantises too coarsely for slopes.
 layout(location = 0) out float out_view_depth;
@@ -9,6 +10,8 @@ layout(location = 1) out vec4 out_normal;   // view-space unit normal (float tar
 #endif
 #if WRITE_ALBEDO
 layout(location = 2) out vec4 out_albedo;
+// The base-colour texture (sRGB, decoded by the sampler), or a white texel when untextured.
+uniform sampler2D u_base_colour;
 #endif
 
 void main() {
@@ -19,6 +22,6 @@ void main() {
     out_normal = vec4(normalize(v_normal), 1.0);
 #endif
 #if WRITE_ALBEDO
-    out_albedo = vec4(v_colour, 1.0);
+    out_albedo = vec4(v_colour * texture(u_base_colour, v_uv).rgb, 1.0);
 #endif
 }

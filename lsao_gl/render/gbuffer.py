@@ -15,26 +15,57 @@ from .mesh import Scene
 from ..shaders import ShaderLibrary
 
 
+SRGB8_ALPHA8 = 0x8C43   # GL_SRGB8_ALPHA8: base-colour images are sRGB-encoded; sampling decodes them
+_ATTRIBUTES = (("in_position", 3), ("in_normal", 3), ("in_colour", 3), ("in_uv", 2))
+
+
 class SceneBuffers:
-    """A scene's vertex data on the GPU (one interleaved buffer: position, normal, colour)."""
+    """A scene's vertex data on the GPU (one interleaved buffer: position, normal, colour, uv)
+    and its base-colour textures (sRGB, mipmapped; a white texel for untextured triangles)."""
 
     def __init__(self, ctx: moderngl.Context, scene: Scene) -> None:
         self.scene = scene
         self.vbo = ctx.buffer(scene.interleaved())
         self._vaos: dict = {}
+        self.textures = [self._texture(ctx, image) for image in scene.textures]
+        self.white = self._texture(ctx, np.full((1, 1, 4), 255, np.uint8))
+
+    @staticmethod
+    def _texture(ctx, image: np.ndarray) -> moderngl.Texture:
+        h, w = image.shape[:2]
+        # image rows run top-down; GL's row 0 is the bottom, where uv v = 0 is
+        texture = ctx.texture((w, h), 4, np.ascontiguousarray(image[::-1]).tobytes(), internal_format=SRGB8_ALPHA8)
+        texture.build_mipmaps()
+        texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        texture.anisotropy = 8.0
+        return texture
 
     def vao(self, ctx, program) -> moderngl.VertexArray:
         key = id(program)
         if key not in self._vaos:
-            names = ("in_position", "in_normal", "in_colour")
-            fmt = " ".join("3f" if n in program else "12x" for n in names)
-            self._vaos[key] = ctx.vertex_array(program, [(self.vbo, fmt, *[n for n in names if n in program])])
+            fmt = " ".join(f"{size}f" if n in program else f"{4 * size}x" for n, size in _ATTRIBUTES)
+            used = [n for n, _ in _ATTRIBUTES if n in program]
+            self._vaos[key] = ctx.vertex_array(program, [(self.vbo, fmt, *used)])
         return self._vaos[key]
+
+    def draw(self, ctx, program, unit: int = 0) -> None:
+        """Draw every triangle with ``program``; a program that samples the base colour
+        (``u_base_colour``, on texture ``unit``) gets each range's texture bound."""
+        vao = self.vao(ctx, program)
+        if "u_base_colour" not in program:
+            vao.render(moderngl.TRIANGLES)
+            return
+        program["u_base_colour"].value = unit
+        for first, count, texture in self.scene.texture_draws:
+            (self.textures[texture] if texture >= 0 else self.white).use(unit)
+            vao.render(moderngl.TRIANGLES, vertices=count, first=first)
 
     def release(self) -> None:
         for vao in self._vaos.values():
             vao.release()
         self._vaos.clear()
+        for texture in self.textures + [self.white]:
+            texture.release()
         self.vbo.release()
 
 
@@ -85,7 +116,7 @@ class GBuffer:
             fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
             ctx.enable(moderngl.DEPTH_TEST)
             ctx.disable(moderngl.CULL_FACE)
-            buffers.vao(ctx, program).render(moderngl.TRIANGLES)
+            buffers.draw(ctx, program)
             ctx.disable(moderngl.DEPTH_TEST)
         self.drawn = ("depth", "view_depth") + (("normals",) if normals else ()) + (("albedo",) if albedo else ())
 

@@ -1,5 +1,7 @@
 """Triangle scenes: loading (OBJ, glTF/GLB, PLY, STL through trimesh), node transforms baked
-in, normals computed when missing, per-object base colours. World space is right-handed, y up.
+in, normals computed when missing, per-object base colours and base-colour textures (an OBJ's
+``map_Kd``, a glTF's ``baseColorTexture``), and a ground to put under a floating model. World
+space is right-handed, y up.
 """
 from __future__ import annotations
 
@@ -32,16 +34,29 @@ FLAT_FRACTION = 0.02
 FLOAT32_LIMIT = 1e38     # positions are stored as float32 (max ~3.4e38); leave room for arithmetic
 
 
+# The ground of with_ground: a square this many times the objects' larger horizontal extent.
+GROUND_SCALE = 3.0
+
+
 @dataclass
 class Scene:
     """Unindexed triangles: ``positions``, ``normals`` and ``colours`` are float32 (3T, 3),
     three rows per triangle, in world space. ``part_bounds`` (P, 2, 3): each part's
-    (min, max), the parts as the file (or code) gave them."""
+    (min, max), the parts as the file (or code) gave them.
+
+    Textures: ``textures`` holds base-colour images, uint8 (H, W, 4) RGBA, sRGB-encoded, row 0
+    at the top (as image files store them); ``uvs`` float32 (3T, 2) their coordinates, (0, 0)
+    the image's lower-left corner (OBJ's and trimesh's convention); ``draws`` the vertex ranges
+    (first, count, texture index or -1 for none) that cover the triangles in order. A textured
+    triangle's albedo is its colour (the glTF base-colour factor, the OBJ Kd) times the texture."""
     positions: np.ndarray
     normals: np.ndarray
     colours: np.ndarray
     name: str = "scene"
     part_bounds: np.ndarray | None = None
+    uvs: np.ndarray | None = None
+    textures: tuple = ()
+    draws: tuple | None = None
 
     @property
     def triangle_count(self) -> int:
@@ -78,17 +93,56 @@ class Scene:
         return max(float(np.linalg.norm(hi - lo)) * RADIUS_FRACTION, 1e-6)
 
     def interleaved(self) -> bytes:
-        """Vertex data for a buffer with layout ``3f 3f 3f`` (position, normal, colour)."""
-        return np.ascontiguousarray(np.hstack([self.positions, self.normals, self.colours]), np.float32).tobytes()
+        """Vertex data for a buffer with layout ``3f 3f 3f 2f`` (position, normal, colour, uv)."""
+        uvs = self.uvs if self.uvs is not None else np.zeros((len(self.positions), 2), np.float32)
+        return np.ascontiguousarray(np.hstack([self.positions, self.normals, self.colours, uvs]), np.float32).tobytes()
+
+    @property
+    def texture_draws(self) -> tuple:
+        """:attr:`draws`, or one untextured range of every vertex."""
+        return self.draws if self.draws is not None else ((0, len(self.positions), -1),)
+
+    def with_ground(self, colour=DEFAULT_COLOUR) -> "Scene":
+        """This scene on a ground: a square facing up at the lowest point of the scene,
+        GROUND_SCALE times the objects' larger horizontal extent, centred under them. Flat, so
+        it changes neither :attr:`object_bounds` (the camera's framing) nor the default radius."""
+        lo, hi = self.object_bounds
+        half = 0.5 * GROUND_SCALE * max(float(hi[0] - lo[0]), float(hi[2] - lo[2]), 1e-6 * self.diagonal, 1e-30)
+        cx, cz, y = 0.5 * (lo[0] + hi[0]), 0.5 * (lo[2] + hi[2]), float(self.bounds[0, 1])
+        corners = np.array([[cx - half, y, cz - half], [cx + half, y, cz - half], [cx + half, y, cz + half],
+                            [cx - half, y, cz + half]])
+        up = np.tile([0.0, 1.0, 0.0], (4, 1))
+        ground = Scene.from_meshes([(corners, [[0, 2, 1], [0, 3, 2]], colour, up)], name="ground")
+        return Scene.joined([self, ground], name=self.name)
+
+    @classmethod
+    def joined(cls, scenes, name: str = "scene") -> "Scene":
+        """One scene of several, their parts and textures kept apart."""
+        offset, textures, draws = 0, [], []
+        for scene in scenes:
+            draws += [(first + offset, count, texture + len(textures) if texture >= 0 else -1)
+                      for first, count, texture in scene.texture_draws]
+            textures += list(scene.textures)
+            offset += len(scene.positions)
+        uvs = [s.uvs if s.uvs is not None else np.zeros((len(s.positions), 2), np.float32) for s in scenes]
+        textured = any(s.uvs is not None for s in scenes)
+        return cls(*(np.concatenate([getattr(s, a) for s in scenes]) for a in ("positions", "normals", "colours")),
+                   name=name, part_bounds=np.concatenate([s.part_bounds if s.part_bounds is not None else s.bounds[None]
+                                                         for s in scenes]),
+                   uvs=np.concatenate(uvs) if textured else None, textures=tuple(textures),
+                   draws=_merged(draws) if textured else None)
 
     @classmethod
     def from_meshes(cls, parts, name: str = "scene", source=None, progress=None) -> "Scene":
-        """``parts``: (vertices (V, 3), faces (F, 3), colour (3,) or None, normals (V, 3) or None).
+        """``parts``: (vertices (V, 3), faces (F, 3), colour (3,) or None, normals (V, 3) or None),
+        optionally followed by (uv (V, 2) or None, texture image (H, W, 4) uint8 or None).
         ``source`` names the scene in errors (default ``name``); ``progress(step)``, if given,
         is called before each part whose normals are computed."""
         source = name if source is None else source
-        pos, nrm, col, bounds = [], [], [], []
-        for vertices, faces, colour, normals in parts:
+        pos, nrm, col, bounds, uvs, textures, draws = [], [], [], [], [], [], []
+        for part in parts:
+            vertices, faces, colour, normals = part[:4]
+            uv, image = part[4:6] if len(part) > 4 else (None, None)
             vertices = np.asarray(vertices, np.float64)
             faces = np.asarray(faces, np.int64)
             if len(faces) == 0:
@@ -113,10 +167,60 @@ class Scene:
                                        (len(faces) * 3, 3)))
             used = corners.reshape(-1, 3)
             bounds.append((used.min(axis=0), used.max(axis=0)))
+            texture = -1
+            if uv is not None and image is not None and len(uv) == len(vertices):
+                texture = next((i for i, t in enumerate(textures) if t is image), len(textures))
+                if texture == len(textures):
+                    textures.append(image)
+                uvs.append(np.asarray(uv, np.float64)[faces].reshape(-1, 2))
+            else:
+                uvs.append(np.zeros((len(faces) * 3, 2)))
+            first = sum(len(p) for p in pos[:-1])
+            draws.append((first, len(faces) * 3, texture))
         if not pos:
             raise SceneError(source, "the scene has no triangles")
+        textured = bool(textures)
         return cls(*(np.concatenate(a).astype(np.float32) for a in (pos, nrm, col)), name=name,
-                   part_bounds=np.asarray(bounds, np.float64))
+                   part_bounds=np.asarray(bounds, np.float64),
+                   uvs=np.concatenate(uvs).astype(np.float32) if textured else None,
+                   textures=tuple(_rgba(t) for t in textures), draws=_merged(draws) if textured else None)
+
+
+def _merged(draws) -> tuple:
+    """Neighbouring vertex ranges with the same texture as one range."""
+    out = []
+    for first, count, texture in draws:
+        if out and out[-1][2] == texture and out[-1][0] + out[-1][1] == first:
+            out[-1] = (out[-1][0], out[-1][1] + count, texture)
+        else:
+            out.append((first, count, texture))
+    return tuple(out)
+
+
+def _rgba(image) -> np.ndarray:
+    """An image (PIL, or an array Pillow reads) as uint8 (H, W, 4) RGBA."""
+    from PIL import Image
+
+    if not hasattr(image, "convert"):
+        image = Image.fromarray(np.asarray(image))
+    return np.ascontiguousarray(np.asarray(image.convert("RGBA")), np.uint8)
+
+
+def _texture_of(mesh):
+    """(uv (V, 2), image) of a mesh's base-colour texture (a glTF baseColorTexture, an OBJ
+    map_Kd), or (None, None)."""
+    visual = getattr(mesh, "visual", None)
+    try:
+        uv = getattr(visual, "uv", None)
+        material = getattr(visual, "material", None)
+        if uv is None or material is None or len(uv) != len(mesh.vertices):
+            return None, None
+        image = getattr(material, "baseColorTexture", None)
+        if image is None:
+            image = getattr(material, "image", None)
+        return (np.asarray(uv, np.float64), image) if image is not None else (None, None)
+    except Exception:   # a malformed material: the part is drawn in its colour
+        return None, None
 
 
 def _corner_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -270,7 +374,7 @@ def load_scene(path, progress=None) -> Scene:
             if cached is not None and "vertex_normals" in cached:
                 # normals stored in the file: rotate them with the node (inverse transpose)
                 normals = np.asarray(cached["vertex_normals"], np.float64) @ np.linalg.inv(transform[:3, :3])
-            parts.append((v, mesh.faces, _colour_of(mesh), normals))
+            parts.append((v, mesh.faces, _colour_of(mesh), normals, *_texture_of(mesh)))
     except SceneError:
         raise
     except Exception as exc:
