@@ -38,7 +38,7 @@ HELP = [
     "[ ]  directions   - =  radius   V  radius from the view   F  falloff   N  normals   G  guard band   P  perspective/ortho",
     f"M  estimator ({', '.join(SETTING_CHOICES['estimator'])})   "
     f"O  occluders ({', '.join(SETTING_CHOICES['occluders'])})   , .  stack capacity",
-    "Tab  orbit/fly (fly: W A S D Q E)   R  reset camera   C  screenshot (PNG + EXR)   H  hide/show these keys   Esc  quit",
+    "B  ground under the model   Tab  orbit/fly (fly: W A S D Q E)   R  reset camera   C  screenshot (PNG + EXR)   H  hide/show these keys   Esc  quit",
 ]
 
 
@@ -70,7 +70,7 @@ class Viewer:
     """The window, its camera and renderer. ``frames_drawn`` counts frames actually drawn."""
 
     def __init__(self, scene_path=None, size=(1280, 720), visible: bool = True, screenshot_dir: Path = Path("."),
-                 preset: str | None = None) -> None:
+                 preset: str | None = None, ground: bool = False) -> None:
         try:
             import glfw
         except ImportError:
@@ -102,7 +102,8 @@ class Viewer:
                 scene, name = load_scene(scene_path), str(scene_path)
             except SceneError as exc:
                 self._say(str(exc), error=True)
-        self.scene_name = name
+        self.scene_name, self.scene, self.ground = name, scene, ground
+        scene = self.shown_scene()
         size = self.framebuffer_size()
         self.camera = Camera.for_scene(scene, size[0] / max(size[1], 1))
         base = Settings.preset(preset) if preset else Settings()
@@ -124,6 +125,17 @@ class Viewer:
         w, h = self.framebuffer_size()
         return Camera.for_scene(scene, w / h, orthographic=self.camera.orthographic)
 
+    def shown_scene(self):
+        """The scene as drawn: the loaded one, on a ground when :attr:`ground` is set."""
+        return self.scene.with_ground() if self.ground else self.scene
+
+    def toggle_ground(self) -> None:
+        """Add or take away the ground; the camera stays, its depth range follows the scene."""
+        self.ground = not self.ground
+        shown = self.shown_scene()
+        self.renderer.set_scene(shown)
+        self.camera.bounds = shown.bounds
+
     def framebuffer_size(self) -> tuple:
         w, h = self.glfw.get_framebuffer_size(self.window)
         return max(w, 1), max(h, 1)
@@ -142,10 +154,11 @@ class Viewer:
         except SceneError as exc:
             self._say(str(exc), error=True)
             return False
-        self.renderer.set_scene(scene)
-        self.renderer.update(radius=scene.default_radius)
-        self.scene_name = str(path)
-        self.camera = self._framed(scene)
+        self.scene, self.scene_name = scene, str(path)
+        shown = self.shown_scene()
+        self.renderer.set_scene(shown)
+        self.renderer.update(radius=shown.default_radius)
+        self.camera = self._framed(shown)
         self._say(f"opened {path} ({scene.triangle_count} triangles)")
         return True
 
@@ -300,6 +313,8 @@ class Viewer:
             self.renderer.update(use_normals=not self.renderer.use_normals)
         elif key == glfw.KEY_G:
             self.set(guard_band=0 if s.guard_band else max(8, self.framebuffer_size()[1] // 10))
+        elif key == glfw.KEY_B:
+            self.toggle_ground()
         elif key == glfw.KEY_P:
             self.camera.orthographic = not self.camera.orthographic
         elif key == glfw.KEY_TAB:
@@ -404,9 +419,10 @@ def main(argv=None) -> int:
     parser.add_argument("--size", type=size_argument, default=(1280, 720), help="window size WxH (default 1280x720)")
     parser.add_argument("--preset", choices=list(PRESETS), default=None,
                         help="start from lsao_gl.PRESETS[NAME] (default: the Settings defaults)")
+    parser.add_argument("--ground", action="store_true", help="start with a ground under the model (key B)")
     args = parser.parse_args(with_negative_values(sys.argv[1:] if argv is None else argv))
     try:
-        viewer = Viewer(args.scene, args.size, preset=args.preset)
+        viewer = Viewer(args.scene, args.size, preset=args.preset, ground=args.ground)
     except (ValueError, RuntimeError) as exc:
         print(f"lsao-view: error: {exc}", file=sys.stderr)
         return 2

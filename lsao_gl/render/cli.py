@@ -150,8 +150,10 @@ def _load(args, progress):
 
     if args.scene is None:
         progress("building the courtyard")
-        return courtyard()
-    return load_scene(args.scene, progress=progress)
+        scene = courtyard()
+    else:
+        scene = load_scene(args.scene, progress=progress)
+    return scene.with_ground() if args.ground else scene
 
 
 def _camera(args, scene):
@@ -251,6 +253,9 @@ def add_parser(sub) -> None:
     r.add_argument("--bits", type=int, choices=(8, 16), default=None, help="PNG bit depth (default 8)")
     r.add_argument("--extra-channels", action="store_true", help="EXR: add view z (Z) and normals (N.X, N.Y, N.Z)")
     r.add_argument("--quiet", action="store_true", help="no progress bar, even on a terminal")
+    r.add_argument("--ground", action="store_true",
+                   help="put a ground under the scene's lowest point, a square 3 times the objects' larger horizontal "
+                        "extent (a floating model gets contact shadows); framing and default radius stay the same")
     c = r.add_argument_group("camera (framed on the scene's objects, a ground plane left out)")
     c.add_argument("--yaw", type=_number(), default=30.0, help="degrees about +y (default 30)")
     c.add_argument("--pitch", type=_number(-89.0, 89.0, unit=" degrees"), default=25.0,
