@@ -12,7 +12,7 @@ from lsao_gl.compute_pass import ComputePass
 from lsao_gl.extras import EXTRAS
 from lsao_gl.uniform_block import FRAME, LINES
 
-OPTIONAL = sorted({m for mods in EXTRAS.values() for m in mods} | {"pyrr", "moderngl_window", "hypothesis"})
+OPTIONAL = sorted({m for mods in EXTRAS.values() for m in mods} | {"pyrr", "moderngl_window", "hypothesis", "pyglet"})
 
 
 def _python(code: str) -> subprocess.CompletedProcess:
