@@ -8,6 +8,7 @@ This package is the pass alone (moderngl + numpy). The demo renderer is ``lsao_g
 (extra [app]), the viewer ``lsao_gl.viewer`` ([viewer]), the reports ``lsao_gl.bench``
 ([bench]) and the numpy twin and analytic scenes ``lsao_gl.testing``.
 """
+from .accumulation import Accumulation
 from .context import ContextError, create_context
 from .functional import ambient_obscurance, default_context
 from .lsao_pass import LSAOPass
@@ -17,7 +18,7 @@ from .settings import PRESETS, Settings
 from .shaders import ShaderError, ShaderLibrary
 
 __all__ = [
-    "ContextError", "create_context", "ambient_obscurance", "default_context", "LSAOPass",
+    "Accumulation", "ContextError", "create_context", "ambient_obscurance", "default_context", "LSAOPass",
     "Projection", "look_at", "orthographic", "perspective", "with_guard_band", "PRESETS", "Settings",
     "ShaderError", "ShaderLibrary", "suggest_radius",
 ]

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
+from ..accumulation import Accumulation
 from ..compute_pass import timed
 from .gbuffer import GBuffer, SceneBuffers
 from ..glstate import kept_framebuffer
@@ -74,10 +75,13 @@ class Renderer:
     def _build(self) -> None:
         self.gbuffer = GBuffer(self.ctx, self.size, self.settings.guard_band, shaders=self.shaders)
         self.ao = LSAOPass(self.ctx, self.size, settings=self.settings, shaders=self.shaders)
+        self.accumulation = Accumulation(self.ctx, self.size, shaders=self.shaders)
+        """The mean V of a still view's frames (``render(..., frame=n)``)."""
 
     def _free(self) -> None:
         self.gbuffer.release()
         self.ao.release()
+        self.accumulation.release()
 
     @property
     def timer(self) -> str:
@@ -114,7 +118,7 @@ class Renderer:
         return timed(self.ctx, self.timings, name, fn) if self.profile else fn()
 
     def render(self, camera, mode: str = "lit", target: moderngl.Framebuffer | None = None,
-               viewport: tuple | None = None, srgb: bool | None = None, progress=None) -> None:
+               viewport: tuple | None = None, srgb: bool | None = None, progress=None, frame: int | None = None) -> None:
         """Draw one frame of ``camera`` (a :class:`~lsao_gl.render.Camera`) into ``target``
         (default: the renderer's own float colour target, see :meth:`read`).
 
@@ -144,13 +148,18 @@ class Renderer:
             self.ao.profile = self.profile
             step("AO pass")
             self._timed("ao", lambda: self.ao.run(self.gbuffer.view_depth, self.gbuffer.projection(projection),
-                                                  normals, linear_depth=True, **extra))
+                                                  normals, linear_depth=True, frame=frame, **extra))
+            if frame is not None:
+                if frame == 0:
+                    self.accumulation.reset()
+                self.accumulation.add(self.ao.visibility)
         if srgb is None:
             srgb = target is not None
         if target is None:
             target = self._own_target()
         step("composite")
-        self._timed("composite", lambda: self._composite(mode, view, projection, target, viewport, srgb))
+        shown = self.accumulation.mean if stages.ao and frame is not None else self.ao.visibility
+        self._timed("composite", lambda: self._composite(mode, view, projection, target, viewport, srgb, shown))
         if self.profile:
             self.timings["total"] = sum(v for k, v in self.timings.items())
 
@@ -172,7 +181,7 @@ class Renderer:
             self._target_size = self.size
         return self._target
 
-    def _composite(self, mode, view, projection, target, viewport, srgb) -> None:
+    def _composite(self, mode, view, projection, target, viewport, srgb, visibility) -> None:
         encode = int(srgb and mode in COLOUR_MODES)
         program = self.shaders.program("render/fullscreen.vert", "render/composite.frag", MODE=_MODE_INDEX[mode],
                                        ENCODE_SRGB=encode)
@@ -196,7 +205,7 @@ class Renderer:
             self.gbuffer.depth.use(0)
             self.gbuffer.normals.use(1)
             self.gbuffer.albedo.use(2)
-            self.ao.visibility.use(3)
+            visibility.use(3)
             shown = getattr(self.ao, mode, None) if mode in OUTPUT_MODES else None
             if shown is not None:
                 self.ao.sampler.use(4)
