@@ -44,6 +44,14 @@ def test_viewer_smoke(tmp_path):
     assert all(os.path.getsize(p) > 0 for p in facts["screenshots"])
     assert facts["bad_open"] is False and "bad.obj" in facts["message"]
     assert facts["good_open_scene"].endswith("box.obj")
+    strength_up, strength_back, ground_added, ground_removed, radius_ratio = facts["keys_21"]
+    assert strength_up == 1.25 and strength_back == 1.0        # ' and ;
+    assert ground_added == 2 and ground_removed == 0           # B: two triangles under the model, and away again
+    assert radius_ratio != 1.0 and radius_ratio > 0            # V: the radius the zoomed-in view suggests
+    first, accumulated, drawn, status = facts["accumulation"]
+    assert first == 1 and accumulated == 4 and drawn == 3      # a still view: 4 frames of AO here, then no more
+    assert "frame 4/4" in status                               # the overlay counts them
+    assert facts["accumulation_restart"] == 1                  # a change starts again
     assert facts["idle_frames"] == 0                          # on demand: nothing drawn while idle
     assert facts["idle_cpu_s"] < 0.2                          # and next to no CPU (measured ~0.01 s)
 

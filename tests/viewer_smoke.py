@@ -12,7 +12,7 @@ from lsao_gl.viewer.app import Viewer
 
 out = Path(sys.argv[1])
 facts = {}
-v = Viewer(None, (320, 200), visible=True, screenshot_dir=out)
+v = Viewer(None, (320, 200), visible=True, screenshot_dir=out, accumulate_frames=4)   # 64 by default: kept short
 v.frame()
 facts["first_frame"] = v.frames_drawn
 press = lambda key: v._on_key(v.window, key, 0, glfw.PRESS, 0)
@@ -66,7 +66,9 @@ def overlay_box():
         list(v.overlay.texture.size)
 
 
+v.mode = "lit_no_ao"             # no AO: the frame without the overlay is the same frame (nothing accumulates)
 facts["overlay_after_resize"] = overlay_box()
+v.mode = "lit"
 facts["screenshots"] = [str(p) for p in v.screenshot()]
 from lsao_gl.render.image_io import load_exr, load_png, srgb_decode  # noqa: E402
 shot_exr, shot_png = load_exr(facts["screenshots"][1]), load_png(facts["screenshots"][0])
@@ -82,6 +84,33 @@ trimesh.creation.box().export(str(good))
 v._on_drop(v.window, [str(good)])
 facts["good_open_scene"] = v.scene_name
 v.frame()
+# strength (; '), the ground (B), the radius from the view (V)
+press(glfw.KEY_APOSTROPHE)
+up = v.renderer.settings.strength
+press(glfw.KEY_SEMICOLON)
+triangles = v.renderer.buffers.scene.triangle_count
+press(glfw.KEY_B)
+grounded = v.renderer.buffers.scene.triangle_count
+press(glfw.KEY_B)
+radius = v.renderer.settings.radius
+v.camera.zoom(0.5)
+press(glfw.KEY_V)
+facts["keys_21"] = [up, v.renderer.settings.strength, grounded - triangles,
+                    v.renderer.buffers.scene.triangle_count - triangles, v.renderer.settings.radius / radius]
+# accumulation: a still view converges over ACCUMULATE_FRAMES frames, then the viewer is idle
+v.frame()
+first = v.accumulated
+start_frames = v.frames_drawn
+for _ in range(2 * v.accumulate_frames):
+    if not v.converging:
+        break
+    v.poll(0.0)
+facts["accumulation"] = [first, v.accumulated, v.frames_drawn - start_frames, v._status()[0][0]]
+v._on_scroll(v.window, 0, 1)      # any change starts again
+v.frame()
+facts["accumulation_restart"] = v.accumulated
+while v.converging:
+    v.poll(0.0)
 for _ in range(30):               # let window-system events settle
     v.poll(0.01)
 frames, cpu, start = v.frames_drawn, time.process_time(), time.perf_counter()

@@ -2,8 +2,9 @@
 
 Mouse: left drag orbits, right or middle drag pans, wheel zooms. Drop a file on the window
 to open it. The keys (``HELP``) are shown from the start; H hides and shows them. Frames are
-drawn on demand: while nothing changes the viewer sleeps in ``glfw.wait_events`` and runs no
-pass at all. SIGINT (Ctrl-C) and SIGTERM close the window: at once while idle, after the
+drawn on demand: while the view is still the viewer accumulates ACCUMULATE_FRAMES (64) frames of
+AO (the pass's direction sets turn per frame, the mean converges; the overlay counts them),
+then sleeps in ``glfw.wait_events`` and runs no pass at all; any change starts again. SIGINT (Ctrl-C) and SIGTERM close the window: at once while idle, after the
 frame being drawn otherwise.
 """
 from __future__ import annotations
@@ -23,7 +24,7 @@ from lsao_gl import suggest_radius
 from lsao_gl.cli import OneLineParser, with_negative_values
 from lsao_gl.render.cli import size_argument
 from lsao_gl.render.image_io import save_image
-from lsao_gl.render.renderer import COLOUR_MODES, MODES, Renderer
+from lsao_gl.render.renderer import COLOUR_MODES, MODES, Renderer, stages_for
 from lsao_gl.render import Camera, SceneError, courtyard, load_scene
 
 from lsao_gl.settings import MAX_DIRECTIONS, MAX_STRENGTH, PRESETS, SETTING_CHOICES, Settings
@@ -57,6 +58,7 @@ def _next_thickness(s: Settings) -> float:
     return later[0] if later else float("inf")
 
 
+ACCUMULATE_FRAMES = 64   # frames of a still view averaged before the viewer goes idle
 STRENGTH_STEP = 1.25   # the ; and ' keys scale the strength by this, within (0, MAX_STRENGTH]
 
 
@@ -70,7 +72,7 @@ class Viewer:
     """The window, its camera and renderer. ``frames_drawn`` counts frames actually drawn."""
 
     def __init__(self, scene_path=None, size=(1280, 720), visible: bool = True, screenshot_dir: Path = Path("."),
-                 preset: str | None = None, ground: bool = False) -> None:
+                 preset: str | None = None, ground: bool = False, accumulate_frames: int = ACCUMULATE_FRAMES) -> None:
         try:
             import glfw
         except ImportError:
@@ -95,6 +97,8 @@ class Viewer:
         self.message, self.message_colour = "", (255, 255, 255)
         self.mode, self.show_help, self.fly = "lit", True, False
         self.frames_drawn, self.screenshots = 0, []
+        self.accumulated = 0      # frames of the current still view in the shown AO
+        self.accumulate_frames = accumulate_frames
         self._drag, self._last_cursor = None, (0.0, 0.0)
         scene, name = courtyard(), "courtyard (built in)"
         if scene_path is not None:
@@ -139,6 +143,11 @@ class Viewer:
     def framebuffer_size(self) -> tuple:
         w, h = self.glfw.get_framebuffer_size(self.window)
         return max(w, 1), max(h, 1)
+
+    @property
+    def converging(self) -> bool:
+        """Whether the still view's AO is still accumulating (more frames will be drawn)."""
+        return self.accumulated < self.accumulate_frames and stages_for(self.mode, self.renderer.use_normals).ao
 
     def invalidate(self) -> None:
         self.dirty = True
@@ -191,11 +200,13 @@ class Viewer:
         target: the EXR holds linear radiance (and the float AO), the PNG the same image
         sRGB-encoded (debug views: their values as they are)."""
         stem = self.screenshot_dir / f"lsao_{time.strftime('%Y%m%d_%H%M%S')}_{len(self.screenshots)}"
-        self.renderer.render(self.camera, self.mode)
+        self.renderer.render(self.camera, self.mode, frame=self.accumulated)   # one more frame of the mean
+        self.accumulated += 1
         image = self.renderer.read()
         channels = {"image": image, "R": image[..., 0], "G": image[..., 1], "B": image[..., 2]}
         if self.renderer.last_stages.ao:
-            channels["AO"] = self.renderer.ao.read()
+            mean = self.renderer.accumulation
+            channels["AO"] = np.frombuffer(mean.mean.read(), np.float32).reshape(mean.size[1], mean.size[0]).copy()
         paths = [stem.with_suffix(".png"), stem.with_suffix(".exr")]
         for path in paths:
             save_image(path, channels, srgb=self.mode in COLOUR_MODES)
@@ -208,7 +219,7 @@ class Viewer:
     def _status(self) -> list:
         s, r = self.renderer.settings, self.renderer
         lines = [f"{self.scene_name}   mode {self.mode}   {'ortho' if self.camera.orthographic else 'perspective'}"
-                 f"   {'fly' if self.fly else 'orbit'}",
+                 f"   {'fly' if self.fly else 'orbit'}   frame {self.accumulated}/{self.accumulate_frames}",
                  f"K {s.directions}   radius {s.radius:.3g}   {s.falloff}   {s.estimator}/{s.occluders} "
                  f"(capacity {s.stack_capacity})   strength {s.strength:.3g}   normals {'G-buffer' if r.use_normals else 'from depth'}"
                  f"   guard band {s.guard_band}   thickness "
@@ -230,21 +241,24 @@ class Viewer:
         self.renderer.resize(size)
         screen = self.ctx.screen
         try:
-            self.renderer.render(self.camera, self.mode, target=screen, viewport=(0, 0, *size))
+            self.renderer.render(self.camera, self.mode, target=screen, viewport=(0, 0, *size), frame=self.accumulated)
         except ValueError as exc:          # a mode the settings cannot show: say why, show lit
             self._say(f"{self.mode}: {exc}", error=True)
-            self.mode = "lit"
-            self.renderer.render(self.camera, self.mode, target=screen, viewport=(0, 0, *size))
+            self.mode, self.accumulated = "lit", 0
+            self.renderer.render(self.camera, self.mode, target=screen, viewport=(0, 0, *size), frame=0)
+        self.accumulated += 1
         self.overlay.set_lines(*self._status())
         screen.use()
         screen.viewport = (0, 0, *size)     # the overlay's placement is in pixels of this size
         self.overlay.draw(size)
 
     def frame(self) -> bool:
-        """Draw if anything changed; returns whether a frame was drawn."""
-        if not self.dirty:
+        """Draw if anything changed (the accumulation starts again) or the still view is still
+        accumulating; returns whether a frame was drawn."""
+        if self.dirty:
+            self.dirty, self.accumulated = False, 0
+        elif not self.converging:
             return False
-        self.dirty = False
         self.draw()
         self.glfw.swap_buffers(self.window)
         self.frames_drawn += 1
@@ -264,7 +278,10 @@ class Viewer:
         with _CloseOnSignals(self.glfw, self.window) as signals:
             self.frame()
             while not self.glfw.window_should_close(self.window):
-                self.glfw.wait_events()       # sleeps until input: no work while idle
+                if self.converging:
+                    self.glfw.poll_events()   # the next frame of the still view's mean
+                else:
+                    self.glfw.wait_events()   # sleeps until input: no work while idle
                 self.frame()
         return 128 + signals.received if signals.received else 0
 
