@@ -5,7 +5,6 @@ import pytest
 
 import lsao_gl
 from lsao_gl.lsao_pass import LSAOPass
-from lsao_gl.testing import analytic
 
 
 def _textures(ctx, frame):

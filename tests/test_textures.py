@@ -5,7 +5,6 @@ import pytest
 
 from lsao_gl.render import Camera, load_scene
 from lsao_gl.render.renderer import Renderer
-from lsao_gl.projection import Projection
 
 RED, GREEN = (230, 40, 30), (20, 200, 60)     # sRGB codes of the checker's two cells
 CELLS = 8
