@@ -18,6 +18,7 @@ from .shaders import ShaderLibrary
 from .uniform_block import FRAME
 
 _NORMAL_DTYPES = ("f1", "f2", "f4")
+MAX_DEPTH_SAMPLES = 16   # the samples of a multisampled depth input (resolved to the nearest)
 
 
 def check_size(size) -> tuple:
@@ -87,10 +88,12 @@ def timed(ctx: moderngl.Context, timings: dict, name: str, fn):
 class ComputePass(abc.ABC):
     """Base of the AO passes. Subclasses allocate in :meth:`_build` (appending to
     ``_objects``, which :meth:`release` frees), provide ``radius`` and ``depth_tolerance``
-    (view units, relative), and compute in :meth:`_compute` after the depth is linearized."""
+    (view units, relative), and compute in :meth:`_compute` after the depth is linearized.
+    ``strength`` (the output's exponent, Frame block) is 1 unless a subclass applies one."""
 
     radius: float
     depth_tolerance: float
+    strength: float = 1.0
 
     def __init__(self, ctx: moderngl.Context, size, guard_band: int, shaders: ShaderLibrary | None) -> None:
         check_context(ctx)
@@ -193,8 +196,8 @@ class ComputePass(abc.ABC):
         """Validate a depth input; returns whether it holds linear view depth."""
         if not isinstance(depth, moderngl.Texture):
             raise TypeError(f"depth must be a moderngl.Texture, got {type(depth).__name__}")
-        if depth.samples:
-            raise ValueError("multisampled depth is not supported: resolve it first")
+        if depth.samples and (depth.samples & (depth.samples - 1) or depth.samples > MAX_DEPTH_SAMPLES):
+            raise ValueError(f"a multisampled depth input must have 2, 4, 8 or 16 samples, got {depth.samples}")
         if depth.size != self.input_size:
             raise ValueError(f"depth is {depth.size[0]}x{depth.size[1]}, expected {self.input_size[0]}x"
                              f"{self.input_size[1]} (output {self.size[0]}x{self.size[1]} plus a guard band "
@@ -228,7 +231,7 @@ class ComputePass(abc.ABC):
         """The fields of the ``Frame`` uniform block (lsao_gl.uniform_block.FRAME)."""
         return dict(projection.uniforms(), u_input_size=self.input_size, u_output_size=self.size,
                     u_guard=self.guard_band, u_far_depth=projection.far_depth, u_radius=self.radius,
-                    u_depth_tolerance=self.depth_tolerance)
+                    u_depth_tolerance=self.depth_tolerance, u_strength=self.strength)
 
     @staticmethod
     def _set(program, values: dict) -> None:
@@ -280,7 +283,7 @@ class ComputePass(abc.ABC):
         saved = glstate.snapshot()
         try:
             self._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
-            lin = self.shaders.compute("core/linearize.comp", LINEAR_DEPTH=int(linear))
+            lin = self.shaders.compute("core/linearize.comp", LINEAR_DEPTH=int(linear), SAMPLES=depth.samples)
             self._sampler.use(TEXTURE_UNITS["INPUT"])
             depth.use(TEXTURE_UNITS["INPUT"])
             if not linear and not depth.depth and not self._window_depth_checked:

@@ -2,12 +2,14 @@
 
 Mouse: left drag orbits, right or middle drag pans, wheel zooms. Drop a file on the window
 to open it. The keys (``HELP``) are shown from the start; H hides and shows them. Frames are
-drawn on demand: while nothing changes the viewer sleeps in ``glfw.wait_events`` and runs no
-pass at all. SIGINT (Ctrl-C) and SIGTERM close the window: at once while idle, after the
+drawn on demand: while the view is still the viewer accumulates ACCUMULATE_FRAMES (64) frames of
+AO (the pass's direction sets turn per frame, the mean converges; the overlay counts them),
+then sleeps in ``glfw.wait_events`` and runs no pass at all; any change starts again. SIGINT (Ctrl-C) and SIGTERM close the window: at once while idle, after the
 frame being drawn otherwise.
 """
 from __future__ import annotations
 
+import math
 import signal
 import socket
 import sys
@@ -16,14 +18,16 @@ import time
 from pathlib import Path
 
 import moderngl
+import numpy as np
 
+from lsao_gl import suggest_radius
 from lsao_gl.cli import OneLineParser, with_negative_values
 from lsao_gl.render.cli import size_argument
 from lsao_gl.render.image_io import save_image
-from lsao_gl.render.renderer import COLOUR_MODES, MODES, Renderer
+from lsao_gl.render.renderer import COLOUR_MODES, MODES, Renderer, stages_for
 from lsao_gl.render import Camera, SceneError, courtyard, load_scene
 
-from lsao_gl.settings import MAX_DIRECTIONS, PRESETS, SETTING_CHOICES, Settings
+from lsao_gl.settings import MAX_DIRECTIONS, MAX_STRENGTH, PRESETS, SETTING_CHOICES, Settings
 
 from .overlay import TextOverlay
 
@@ -31,11 +35,11 @@ DIRECTIONS = tuple(k for k in (4, 8, 12, 16, 24, 32, 48, 64) if k <= MAX_DIRECTI
 HELP = [
     "1-9 display mode (lit, lit without AO, AO, depth, normals, split, bent normals, multi-bounce, "
     "specular occlusion)   A  AO on/off",
-    "T  thickness prior (off, 0.25 R, 0.5 R, 1 R)",
-    "[ ]  directions   - =  radius   F  falloff   N  normals   G  guard band   P  perspective/ortho",
+    "T  thickness prior (off, 0.25 R, 0.5 R, 1 R)   ; '  strength (V^p)",
+    "[ ]  directions   - =  radius   V  radius from the view   F  falloff   N  normals   G  guard band   P  perspective/ortho",
     f"M  estimator ({', '.join(SETTING_CHOICES['estimator'])})   "
     f"O  occluders ({', '.join(SETTING_CHOICES['occluders'])})   , .  stack capacity",
-    "Tab  orbit/fly (fly: W A S D Q E)   R  reset camera   C  screenshot (PNG + EXR)   H  hide/show these keys   Esc  quit",
+    "B  ground under the model   Tab  orbit/fly (fly: W A S D Q E)   R  reset camera   C  screenshot (PNG + EXR)   H  hide/show these keys   Esc  quit",
 ]
 
 
@@ -54,11 +58,21 @@ def _next_thickness(s: Settings) -> float:
     return later[0] if later else float("inf")
 
 
+ACCUMULATE_FRAMES = 64   # frames of a still view averaged before the viewer goes idle
+STRENGTH_STEP = 1.25   # the ; and ' keys scale the strength by this, within (0, MAX_STRENGTH]
+
+
+def _next_strength(strength: float, up: bool) -> float:
+    """The next strength on a geometric ladder through 1 (so 1, the default, is always met again)."""
+    steps = round(math.log(strength, STRENGTH_STEP)) + (1 if up else -1)
+    return min(MAX_STRENGTH, max(STRENGTH_STEP ** -12, STRENGTH_STEP ** steps))
+
+
 class Viewer:
     """The window, its camera and renderer. ``frames_drawn`` counts frames actually drawn."""
 
     def __init__(self, scene_path=None, size=(1280, 720), visible: bool = True, screenshot_dir: Path = Path("."),
-                 preset: str | None = None) -> None:
+                 preset: str | None = None, ground: bool = False, accumulate_frames: int = ACCUMULATE_FRAMES) -> None:
         try:
             import glfw
         except ImportError:
@@ -83,6 +97,8 @@ class Viewer:
         self.message, self.message_colour = "", (255, 255, 255)
         self.mode, self.show_help, self.fly = "lit", True, False
         self.frames_drawn, self.screenshots = 0, []
+        self.accumulated = 0      # frames of the current still view in the shown AO
+        self.accumulate_frames = accumulate_frames
         self._drag, self._last_cursor = None, (0.0, 0.0)
         scene, name = courtyard(), "courtyard (built in)"
         if scene_path is not None:
@@ -91,7 +107,8 @@ class Viewer:
                 self._warn(scene)
             except SceneError as exc:
                 self._say(str(exc), error=True)
-        self.scene_name = name
+        self.scene_name, self.scene, self.ground = name, scene, ground
+        scene = self.shown_scene()
         size = self.framebuffer_size()
         self.camera = Camera.for_scene(scene, size[0] / max(size[1], 1))
         base = Settings.preset(preset) if preset else Settings()
@@ -113,9 +130,25 @@ class Viewer:
         w, h = self.framebuffer_size()
         return Camera.for_scene(scene, w / h, orthographic=self.camera.orthographic)
 
+    def shown_scene(self):
+        """The scene as drawn: the loaded one, on a ground when :attr:`ground` is set."""
+        return self.scene.with_ground() if self.ground else self.scene
+
+    def toggle_ground(self) -> None:
+        """Add or take away the ground; the camera stays, its depth range follows the scene."""
+        self.ground = not self.ground
+        shown = self.shown_scene()
+        self.renderer.set_scene(shown)
+        self.camera.bounds = shown.bounds
+
     def framebuffer_size(self) -> tuple:
         w, h = self.glfw.get_framebuffer_size(self.window)
         return max(w, 1), max(h, 1)
+
+    @property
+    def converging(self) -> bool:
+        """Whether the still view's AO is still accumulating (more frames will be drawn)."""
+        return self.accumulated < self.accumulate_frames and stages_for(self.mode, self.renderer.use_normals).ao
 
     def invalidate(self) -> None:
         self.dirty = True
@@ -140,10 +173,11 @@ class Viewer:
         except SceneError as exc:
             self._say(str(exc), error=True)
             return False
-        self.renderer.set_scene(scene)
-        self.renderer.update(radius=scene.default_radius)
-        self.scene_name = str(path)
-        self.camera = self._framed(scene)
+        self.scene, self.scene_name = scene, str(path)
+        shown = self.shown_scene()
+        self.renderer.set_scene(shown)
+        self.renderer.update(radius=shown.default_radius)
+        self.camera = self._framed(shown)
         self._say(f"opened {path} ({scene.triangle_count} triangles)")
         self._warn(scene)
         return True
@@ -156,16 +190,34 @@ class Viewer:
             self._say(str(exc), error=True)
         self.dirty = True
 
+    def radius_from_view(self) -> None:
+        """Set the radius that :func:`lsao_gl.suggest_radius` proposes for what the view shows
+        now (6 % of the visible surface's box), e.g. after zooming in on a detail."""
+        r = self.renderer
+        w, h = r.size
+        r.render(self.camera, "depth")
+        depth = r.gbuffer.depth
+        depth = np.frombuffer(depth.read(), np.float32).reshape(depth.size[1], depth.size[0])
+        try:
+            radius = suggest_radius(depth, r.gbuffer.projection(self.camera.projection(w / h)))
+        except ValueError as exc:        # nothing in view
+            self._say(str(exc), error=True)
+            return
+        self.set(radius=radius)
+        self._say(f"radius {radius:.3g} from the view")
+
     def screenshot(self) -> list:
         """Write the current view as PNG and EXR, rendered again into the renderer's float
         target: the EXR holds linear radiance (and the float AO), the PNG the same image
         sRGB-encoded (debug views: their values as they are)."""
         stem = self.screenshot_dir / f"lsao_{time.strftime('%Y%m%d_%H%M%S')}_{len(self.screenshots)}"
-        self.renderer.render(self.camera, self.mode)
+        self.renderer.render(self.camera, self.mode, frame=self.accumulated)   # one more frame of the mean
+        self.accumulated += 1
         image = self.renderer.read()
         channels = {"image": image, "R": image[..., 0], "G": image[..., 1], "B": image[..., 2]}
         if self.renderer.last_stages.ao:
-            channels["AO"] = self.renderer.ao.read()
+            mean = self.renderer.accumulation
+            channels["AO"] = np.frombuffer(mean.mean.read(), np.float32).reshape(mean.size[1], mean.size[0]).copy()
         paths = [stem.with_suffix(".png"), stem.with_suffix(".exr")]
         for path in paths:
             save_image(path, channels, srgb=self.mode in COLOUR_MODES)
@@ -178,9 +230,9 @@ class Viewer:
     def _status(self) -> list:
         s, r = self.renderer.settings, self.renderer
         lines = [f"{self.scene_name}   mode {self.mode}   {'ortho' if self.camera.orthographic else 'perspective'}"
-                 f"   {'fly' if self.fly else 'orbit'}",
+                 f"   {'fly' if self.fly else 'orbit'}   frame {self.accumulated}/{self.accumulate_frames}",
                  f"K {s.directions}   radius {s.radius:.3g}   {s.falloff}   {s.estimator}/{s.occluders} "
-                 f"(capacity {s.stack_capacity})   normals {'G-buffer' if r.use_normals else 'from depth'}"
+                 f"(capacity {s.stack_capacity})   strength {s.strength:.3g}   normals {'G-buffer' if r.use_normals else 'from depth'}"
                  f"   guard band {s.guard_band}   thickness "
                  + (f"{s.thickness:.3g} {s.thickness_mode}" if s.has_thickness else "off"),
                  "ms (" + ("GPU timer queries" if r.timer == "gpu" else "CPU clock, software GL") + "): "
@@ -200,21 +252,24 @@ class Viewer:
         self.renderer.resize(size)
         screen = self.ctx.screen
         try:
-            self.renderer.render(self.camera, self.mode, target=screen, viewport=(0, 0, *size))
+            self.renderer.render(self.camera, self.mode, target=screen, viewport=(0, 0, *size), frame=self.accumulated)
         except ValueError as exc:          # a mode the settings cannot show: say why, show lit
             self._say(f"{self.mode}: {exc}", error=True)
-            self.mode = "lit"
-            self.renderer.render(self.camera, self.mode, target=screen, viewport=(0, 0, *size))
+            self.mode, self.accumulated = "lit", 0
+            self.renderer.render(self.camera, self.mode, target=screen, viewport=(0, 0, *size), frame=0)
+        self.accumulated += 1
         self.overlay.set_lines(*self._status())
         screen.use()
         screen.viewport = (0, 0, *size)     # the overlay's placement is in pixels of this size
         self.overlay.draw(size)
 
     def frame(self) -> bool:
-        """Draw if anything changed; returns whether a frame was drawn."""
-        if not self.dirty:
+        """Draw if anything changed (the accumulation starts again) or the still view is still
+        accumulating; returns whether a frame was drawn."""
+        if self.dirty:
+            self.dirty, self.accumulated = False, 0
+        elif not self.converging:
             return False
-        self.dirty = False
         self.draw()
         self.glfw.swap_buffers(self.window)
         self.frames_drawn += 1
@@ -234,7 +289,10 @@ class Viewer:
         with _CloseOnSignals(self.glfw, self.window) as signals:
             self.frame()
             while not self.glfw.window_should_close(self.window):
-                self.glfw.wait_events()       # sleeps until input: no work while idle
+                if self.converging:
+                    self.glfw.poll_events()   # the next frame of the still view's mean
+                else:
+                    self.glfw.wait_events()   # sleeps until input: no work while idle
                 self.frame()
         return 128 + signals.received if signals.received else 0
 
@@ -265,6 +323,10 @@ class Viewer:
             self.set(directions=DIRECTIONS[i])
         elif key in (glfw.KEY_MINUS, glfw.KEY_EQUAL):
             self.set(radius=s.radius * (1.25 if key == glfw.KEY_EQUAL else 0.8))
+        elif key in (glfw.KEY_SEMICOLON, glfw.KEY_APOSTROPHE):
+            self.set(strength=_next_strength(s.strength, up=key == glfw.KEY_APOSTROPHE))
+        elif key == glfw.KEY_V:
+            self.radius_from_view()
         elif key == glfw.KEY_M:
             self.set(estimator=_next_choice("estimator", s.estimator))
         elif key == glfw.KEY_O:
@@ -279,6 +341,8 @@ class Viewer:
             self.renderer.update(use_normals=not self.renderer.use_normals)
         elif key == glfw.KEY_G:
             self.set(guard_band=0 if s.guard_band else max(8, self.framebuffer_size()[1] // 10))
+        elif key == glfw.KEY_B:
+            self.toggle_ground()
         elif key == glfw.KEY_P:
             self.camera.orthographic = not self.camera.orthographic
         elif key == glfw.KEY_TAB:
@@ -383,9 +447,10 @@ def main(argv=None) -> int:
     parser.add_argument("--size", type=size_argument, default=(1280, 720), help="window size WxH (default 1280x720)")
     parser.add_argument("--preset", choices=list(PRESETS), default=None,
                         help="start from lsao_gl.PRESETS[NAME] (default: the Settings defaults)")
+    parser.add_argument("--ground", action="store_true", help="start with a ground under the model (key B)")
     args = parser.parse_args(with_negative_values(sys.argv[1:] if argv is None else argv))
     try:
-        viewer = Viewer(args.scene, args.size, preset=args.preset)
+        viewer = Viewer(args.scene, args.size, preset=args.preset, ground=args.ground)
     except (ValueError, RuntimeError) as exc:
         print(f"lsao-view: error: {exc}", file=sys.stderr)
         return 2
