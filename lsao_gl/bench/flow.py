@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
-
 from .. import layout, segments
 from ..lsao_pass import LSAOPass
 from ..render import Camera, courtyard
@@ -69,7 +67,7 @@ def scenes() -> list:
     return [("courtyard", yard, cam), spheres_on_floor()]
 
 
-def _time(ctx, harness, frame, entries, repeats: int) -> list:
+def _time(harness, frame, entries, repeats: int) -> list:
     """(fastest whole-frame ms, that run's stage times, fastest process CPU ms) per entry, the
     rounds interleaving every method."""
     passes = [harness.open(cls, frame, **kwargs) for _, cls, kwargs in entries]
@@ -116,7 +114,7 @@ def measure(ctx, repeats: int, quick: bool = False) -> list:
         harness = Harness(ctx, size, guard, repeats)
         frame = harness.frame(scene, camera)
         try:
-            times = _time(ctx, harness, frame, entries, repeats)
+            times = _time(harness, frame, entries, repeats)
         finally:
             frame.release()
             harness.release()

@@ -41,7 +41,8 @@ def sphere_on_floor(size: int = 256, silhouette: float = 32.0, sphere_radius: fl
     return SpokeScene(frame, (size / 2 - 0.5, size / 2 - 0.5), float(np.sqrt(np.sum(frame.object_id == 1) / np.pi)))
 
 
-def _bilinear(image: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+def bilinear(image: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``image`` (H, W) sampled at texel-index coordinates (x, y), bilinearly (inside only)."""
     x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
     fx, fy = x - x0, y - y0
     return (image[y0, x0] * (1 - fx) * (1 - fy) + image[y0, x0 + 1] * fx * (1 - fy)
@@ -65,7 +66,7 @@ def spoke_amplitude(visibility: np.ndarray, scene: SpokeScene, directions: int, 
     cx, cy = scene.centre
     a_k, a_2k, worst, mean = [], [], 0.0, []
     for radius in np.linspace(*RING_RADII, rings) * scene.silhouette:
-        ring = _bilinear(np.asarray(visibility, np.float64), cx + radius * np.cos(theta), cy + radius * np.sin(theta))
+        ring = bilinear(np.asarray(visibility, np.float64), cx + radius * np.cos(theta), cy + radius * np.sin(theta))
         amplitude = 2.0 * np.abs(np.fft.rfft(ring) / samples)
         a_k.append(amplitude[directions])
         a_2k.append(amplitude[2 * directions])

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..projection import Projection, perspective
 from .analytic import AnalyticScene, Camera, Frame, Plane, Sphere, look_at
+from .spokes import bilinear
 
 ARC_RADII = (1.3, 4.0)      # floor distance from the contact point, in sphere radii
 ARC_HALF_ANGLE = 70.0       # degrees either side of the direction toward the camera
@@ -57,13 +58,6 @@ def sphere_on_floor_at_pitch(pitch: float, size=(384, 216), sphere_radius: float
     return StreakScene(frame, float(pitch), float(r), view)
 
 
-def _bilinear(image: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
-    fx, fy = x - x0, y - y0
-    return (image[y0, x0] * (1 - fx) * (1 - fy) + image[y0, x0 + 1] * fx * (1 - fy)
-            + image[y0 + 1, x0] * (1 - fx) * fy + image[y0 + 1, x0 + 1] * fx * fy)
-
-
 class Streaks(NamedTuple):
     residual: float     # RMS of V about each arc's smooth fit, over all arcs
     worst_arc: float    # the largest per-arc RMS
@@ -92,7 +86,7 @@ def streak_residual(visibility: np.ndarray, scene: StreakScene, arcs: int = 12, 
         open_floor = inside & floor[y0, x0] & floor[y0, x0 + 1] & floor[y0 + 1, x0] & floor[y0 + 1, x0 + 1]
         if open_floor.sum() <= 2 * (FIT_DEGREE + 1):
             continue
-        values = _bilinear(v, x[open_floor], y[open_floor])
+        values = bilinear(v, x[open_floor], y[open_floor])
         t = phi[open_floor]
         fit = np.polynomial.polynomial.polyval(t, np.polynomial.polynomial.polyfit(t, values, FIT_DEGREE))
         residuals.append(values - fit)
