@@ -118,7 +118,8 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
     for size in resolutions:
         t = bench.measure(size, memory_floor=True, radius=RADIUS, **PAPER)
         for label, mode in (("default", {}), ("paper", PAPER)):
-            gpu_length = flow.gpu_segment_length(Settings(**mode), size, 0)     # what a large GPU would run
+            gpu_length = flow.gpu_segment_length(Settings(**mode), size, 0,      # what a large GPU would run
+                                                 int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"]))
             segmented, whole = bench.interleaved(size, [dict(radius=RADIUS, segment_length=gpu_length, **mode),
                                                         dict(radius=RADIUS, segment_length=WHOLE_LINES, **mode)])
             if not mode:

@@ -38,18 +38,19 @@ class TapGatherPass(LSAOPass):
         return dict(super()._gather_variant(), UNIT_SPACING=0)
 
 
-def gpu_segment_length(settings: Settings, size, guard: int) -> int:
-    """The segment length the automatic plan gives on a large GPU at this size."""
+def gpu_segment_length(settings: Settings, size, guard: int, limit: int = 2 ** 31 - 1) -> int:
+    """The segment length the automatic plan gives on a large GPU at this size, its checkpoints
+    within ``limit`` bytes (the storage block limit of the context that will run it)."""
     input_size = (size[0] + 2 * guard, size[1] + 2 * guard)
     orients = layout.orientations(settings.directions, settings.line_spacing, settings.sample_spacing, input_size,
                                   guard, settings.interleave)
-    plan = segments.plan(settings, orients, input_size, 2 ** 31 - 1, segments.TARGET_INVOCATIONS)
+    plan = segments.plan(settings, orients, input_size, limit, segments.TARGET_INVOCATIONS)
     return plan.length if plan.segmented else WHOLE_LINES
 
 
-def methods(size, guard: int) -> list:
+def methods(size, guard: int, limit: int) -> list:
     """(label, pass class, keyword arguments): the flow's steps, then the presets and the peers."""
-    gpu_length = gpu_segment_length(Settings(), size, guard)
+    gpu_length = gpu_segment_length(Settings(), size, guard, limit)
     steps = [(OLD, TapGatherPass, dict(settings=Settings(segment_length=gpu_length))),
              ("+ whole lines on this device (automatic segments)", TapGatherPass, dict(settings=Settings())),
              ("+ the pixel's own records (the default)", LSAOPass, dict(settings=Settings())),
@@ -58,6 +59,10 @@ def methods(size, guard: int) -> list:
     peers = ([(f"XeGTAO {q}", XeGTAOPass, dict(quality=q)) for q in XEGTAO_PRESETS]
              + [("HBAO+ defaults", HBAOPlusPass, {})])
     return steps + presets + peers
+
+
+def _block_limit(ctx) -> int:
+    return int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
 
 
 def scenes() -> list:
@@ -110,7 +115,7 @@ def measure(ctx, repeats: int, quick: bool = False) -> list:
     guard = round(0.1 * min(size))
     out = []
     for name, scene, camera in (scenes()[:1] if quick else scenes()):
-        entries = methods(size, guard)
+        entries = methods(size, guard, _block_limit(ctx))
         harness = Harness(ctx, size, guard, repeats)
         frame = harness.frame(scene, camera)
         try:
@@ -193,7 +198,7 @@ def work_and_bytes(ctx, size=BYTES_SIZE) -> tuple:
     non_sky = int(frame.mask.sum())
     measured, work_rows = {}, []
     try:
-        gpu_length = gpu_segment_length(Settings(), size, guard)
+        gpu_length = gpu_segment_length(Settings(), size, guard, _block_limit(ctx))
         for label, settings in (("LSAO default, this device", Settings()),
                                 ("LSAO default, GPU segments", Settings(segment_length=gpu_length)),
                                 ("LSAO low", Settings.preset("low"))):
