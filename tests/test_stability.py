@@ -118,7 +118,7 @@ SETTINGS = st.fixed_dictionaries({
     "sample_spacing": st.integers(1, 8),
     "stack_capacity": st.integers(2, 64),
 })
-DEPTH_VALUES = st.one_of(st.floats(-2.0, 3.0, width=32), st.sampled_from([np.nan, np.inf, -np.inf, 0.0, 1.0, 1e30]))
+DEPTH_VALUES = st.one_of(st.floats(-2.0, 3.0, width=32), st.sampled_from([np.nan, np.inf, -np.inf, 0.0, 1.0, float(np.float32(1e30))]))
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -18,7 +18,7 @@ def _under_xvfb(script: str, *args) -> tuple:
     if shutil.which("xvfb-run") is None:
         pytest.skip("xvfb-run is not installed (apt-get install xvfb xauth)")
     path = os.path.join(os.path.dirname(__file__), script)
-    run = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", sys.executable, path, *args],
+    run = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24 -noreset", sys.executable, path, *args],
                          capture_output=True, text=True, timeout=300)
     lines = [line for line in run.stdout.splitlines() if line.startswith("FACTS ")]
     assert run.returncode == 0 and lines, run.stdout[-2000:] + run.stderr[-4000:]
@@ -68,7 +68,7 @@ def test_signals_close_the_viewer_cleanly():
         assert seconds < 2.0                                  # while idle in wait_events, at once
     low = lsao_gl.PRESETS["low"]
     assert facts["preset_low"] == [low["directions"], low["line_spacing"], low["sample_spacing"], low["stack_capacity"]]
-    assert facts["handlers_restored"] and "Traceback" not in stderr and "Exception ignored" not in stderr, stderr
+    assert facts["handlers_restored"] and "Traceback" not in stderr and "Exception ignored" not in stderr, (facts, stderr)
 
 
 def test_viewer_arguments_fail_in_one_line():
