@@ -16,6 +16,7 @@ from ..accumulation import Accumulation
 from ..context import create_context
 from ..lsao_pass import LSAOPass
 from ..render import Camera, courtyard
+from ..testing.streaks import PITCHES, sphere_on_floor_at_pitch, streak_residual
 from .harness import Harness
 from .references import RayHits
 from .tables import machine_description
@@ -58,7 +59,33 @@ def measure(size=(320, 180)) -> dict:
     frame.release()
     harness.release()
     return dict(machine=machine_description(ctx), size=size, guard=guard, radius=frame.radius, rows=rows,
-                pixels=int(mask.sum()), reference_s=reference_s, figure=figure)
+                pixels=int(mask.sum()), reference_s=reference_s, figure=figure, streaks=streak_rows(ctx))
+
+
+def streak_rows(ctx, size=(384, 216)) -> dict:
+    """{config: [(N, grazing-streak residual per pitch...)]}: lsao_gl.testing.streaks on the
+    mean of N frames (a sphere on a floor, the metric's own scene and radius)."""
+    rows = {}
+    for name, settings in CONFIGS:
+        per_pitch = []
+        for pitch in PITCHES:
+            scene = sphere_on_floor_at_pitch(pitch, size=size)
+            f = scene.frame
+            h, w = f.depth.shape
+            depth = ctx.texture((w, h), 1, np.ascontiguousarray(f.depth, np.float32).tobytes(), dtype="f4")
+            normals = ctx.texture((w, h), 3, np.ascontiguousarray(f.normals, np.float32).tobytes(), dtype="f4")
+            values = []
+            with LSAOPass(ctx, (w, h), radius=scene.radius, **settings) as ao, Accumulation(ctx, (w, h)) as acc:
+                for n in range(max(COUNTS)):
+                    acc.add(ao.run(depth, f.projection, normals, linear_depth=False, frame=n))
+                    if n + 1 in COUNTS:
+                        v = np.frombuffer(acc.mean.read(), np.float32).reshape(h, w)
+                        values.append(streak_residual(v, scene).residual)
+            depth.release()
+            normals.release()
+            per_pitch.append(values)
+        rows[name] = [(n, *(p[i] for p in per_pitch)) for i, n in enumerate(COUNTS)]
+    return rows
 
 
 def format_report(data: dict) -> str:
@@ -88,22 +115,30 @@ def format_report(data: dict) -> str:
         lines.append("")
     first = {name: rows[0] for name, rows in data["rows"].items()}
     last = {name: rows[-1] for name, rows in data["rows"].items()}
+    gaps = {name: dict((n, gap) for n, _, _, gap in rows) for name, rows in data["rows"].items()}
+    falls = ", ".join(f"{name.split(' (')[0]} {g[1]:.4f} -> {g[16]:.4f} at N = 16" for name, g in gaps.items())
+    lines += ["## Grazing streaks over frames", "",
+              "`lsao_gl.testing.streaks` (docs/spokes.md, \"Grazing streaks\"): a sphere on a floor at "
+              f"{', '.join(f'{p:g}' for p in PITCHES)} degrees pitch, the RMS of V about a smooth fit along arcs in "
+              "front of it, on the mean of N frames. The goal for one frame of the default is 0.0025.", ""]
+    for name, rows in data["streaks"].items():
+        lines += [f"### {name}", "", "| frames N | " + " | ".join(f"pitch {p:g}" for p in PITCHES) + " |",
+                  "|---:|" + "---:|" * len(PITCHES)]
+        lines += ["| " + " | ".join([str(r[0]), *(f"{v:.4f}" for v in r[1:])]) + " |" for r in rows]
+        lines.append("")
     lines += ["## Reading", ""]
     for name in data["rows"]:
         (_, rt1, ss1, gap1), (_, rtn, ssn, _) = first[name], last[name]
         lines.append(f"- {name}: against the ray-traced truth {rt1:.4f} -> {rtn:.4f} "
                      f"({100 * (rt1 - rtn) / rt1:.0f} % less), against the depth buffer's truth {ss1:.4f} -> "
                      f"{ssn:.4f}; the noise left at N = 1 is {gap1:.4f}.")
-    gaps = {name: dict((n, gap) for n, _, _, gap in rows) for name, rows in data["rows"].items()}
-    falls = ", ".join(f"{name.split(' (')[0]} {g[1]:.4f} -> {g[16]:.4f} at N = 16" for name, g in gaps.items())
     lines += [f"- Accumulation removes the angular noise: the last column falls steadily ({falls}). The error "
               "against either truth moves much less: most of it is bias that averaging frames cannot remove "
               "(against the ray-traced truth, what a depth buffer does not show; against the depth buffer's truth, "
               "the pass's own approximations). The interleaved sets already average most of one set's angular "
               "noise within each frame, so accumulating them gains least; one set gains most.",
-              "- A streak metric (the grazing-streak measure another branch adds to lsao_gl.testing) is not on "
-              "this branch; the last column is the nearest measure here: the streaks and spokes are the part of "
-              "one frame's V that the turning sets average away.", ""]
+              "- The grazing streaks fall with N likewise (the table above): the turning sets fill the gaps "
+              "between one frame's directions, the fans that a fixed set leaves on a floor seen at a low angle.", ""]
     return "\n".join(lines)
 
 
