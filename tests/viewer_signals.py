@@ -8,6 +8,9 @@ import time
 from lsao_gl.viewer.app import Viewer
 
 facts = {}
+# What the viewer must restore: the handlers it found (a shell's background job starts with
+# SIGINT ignored, and then Python installs no KeyboardInterrupt handler of its own).
+before = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
 for sig in (signal.SIGINT, signal.SIGTERM):
     v = Viewer(None, (160, 100), visible=True, preset="low" if sig == signal.SIGTERM else None)
     if sig == signal.SIGTERM:
@@ -23,6 +26,5 @@ for sig in (signal.SIGINT, signal.SIGTERM):
     status = v.run()
     facts[sig.name] = [status, time.perf_counter() - sent[0]]
     v.close()
-facts["handlers_restored"] = (signal.getsignal(signal.SIGINT) is signal.default_int_handler
-                              and signal.getsignal(signal.SIGTERM) is signal.SIG_DFL)
+facts["handlers_restored"] = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
 print("FACTS " + json.dumps(facts))
