@@ -167,12 +167,6 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
     default_spread = (max(default_sweeps) - min(default_sweeps)) / statistics.median(default_sweeps)
     total_spread = (max(radius_totals) - min(radius_totals)) / statistics.median(radius_totals)
     lines = [
-        "# lsao_gl benchmark",
-        "",
-        f"Machine: {machine_description(ctx)}; load average {load:.1f} at the start (other work on the "
-        "machine slows what runs beside it: compare within one table).",
-        f"Timer: {bench.timer} ({'timer queries' if bench.timer == 'gpu' else 'perf_counter around dispatch + glFinish; llvmpipe runs compute synchronously'}).",
-        "",
         "## The analytic demo: stages, radius, sky, knobs",
         "",
         f"Scene: the built-in analytic demo (floor, wall, box, sphere, pillar), the pass's defaults (K = 8 in 2x2 "
@@ -244,21 +238,22 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
                         ratio_rows),
         "",
     ]
-    lines = flow_sections(ctx, repeats, quick, out) + lines[5:] + model_lines
+    lines = flow_sections(ctx, repeats, quick, out, load, bench.timer) + lines + model_lines
     text = "\n".join(lines)
     publish(text, out)
     return 0
 
 
-def flow_sections(ctx, repeats: int, quick: bool, out) -> list:
+def flow_sections(ctx, repeats: int, quick: bool, out, load: float, timer: str) -> list:
     """The report's head: the frame step by step against the peers, and the frontier."""
     measured = flow.measure(ctx, repeats, quick)
     size = (320, 180) if quick else flow.TIME_SIZE
     plot = None if out is None else Path(out).parent / "images" / "frontier.png"
     return [
         "# lsao_gl benchmark", "",
-        f"Machine: {machine_description(ctx)}; load average {os.getloadavg()[0]:.1f} at the start. Timer: "
-        f"{'timer queries' if ctx.info.get('GL_RENDERER', '').lower().find('llvmpipe') < 0 else 'CPU clock around each stage with glFinish (llvmpipe: these are CPU times, compare ratios)'}.",
+        f"Machine: {machine_description(ctx)}; load average {load:.1f} at the start (other work on the machine "
+        "slows what runs beside it: compare within one table). Timer: "
+        f"{'timer queries' if timer == 'gpu' else 'CPU clock around each stage with glFinish (a CPU renderer: these are CPU times, compare ratios)'}.",
         "",
         f"## The whole frame, step by step, against the peers ({size[0]}x{size[1]})", "",
         "Every method on the same G-buffer (linear depth and normals, guard band 10 % of the smaller side), "
