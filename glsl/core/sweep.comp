@@ -193,10 +193,23 @@ float slab_thickness(vec3 q) {
 #endif
 
 // xyz: view position; w = 1 where the entry continues the surface of the entry below it.
-// A ring of `count` live entries, the newest at `top`.
+// A ring of `count` live entries, the newest at `top`. Every sample reads the newest entry and
+// the one below it, so those two live in registers: a private array indexed per invocation is a
+// gather and a scatter per access on a CPU renderer. stack[top] is written only when a newer
+// entry is pushed (until then only `newest` holds it); the walk reads the array below the top.
 vec4 stack[STACK_CAPACITY];
+vec4 newest = vec4(0.0);     // the entry at top
+vec4 second = vec4(0.0);     // the entry below it (when count > 1)
 int count = 0;
 int top = 0;
+
+void push(vec4 entry) {
+    stack[top] = newest;                 // the old top joins the array (unread when count was 0)
+    second = newest;
+    top = (top + 1) % STACK_CAPACITY;    // a full ring overwrites its oldest entry (graceful overflow)
+    newest = entry;
+    count = min(count + 1, STACK_CAPACITY);
+}
 
 #if SEGMENTED
 int checkpoint_slot(int direction, int slot, int item) {
@@ -206,7 +219,7 @@ int checkpoint_slot(int direction, int slot, int item) {
 void store_stack(int direction, int item) {
     checkpoints[checkpoint_slot(direction, 0, item)] = vec4(float(count));
     for (int i = 0; i < count; ++i)
-        checkpoints[checkpoint_slot(direction, i + 1, item)] = stack[(top - i + STACK_CAPACITY) % STACK_CAPACITY];
+        checkpoints[checkpoint_slot(direction, i + 1, item)] = i == 0 ? newest : stack[(top - i + STACK_CAPACITY) % STACK_CAPACITY];
 }
 
 // The ring's rotation does not matter: the oldest entry lands in slot 0, which is what the next
@@ -216,6 +229,8 @@ void load_stack(int direction, int item) {
     top = max(count - 1, 0);
     for (int i = 0; i < count; ++i)
         stack[count - 1 - i] = checkpoints[checkpoint_slot(direction, i + 1, item)];
+    newest = stack[top];
+    second = stack[(top + STACK_CAPACITY - 1) % STACK_CAPACITY];
 }
 #endif
 
@@ -283,7 +298,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #if OCCLUDERS == 0
         vec3 e = toward_eye(p);
         Occluder best = Occluder(-1.0, 0.0, 0.0);
-        if (count > 0) best = occluder(stack[top].xyz, p, e);
+        if (count > 0) best = occluder(newest.xyz, p, e);
         // The paper's maintenance: pop the top while the entry below dominates it here.
         while (count > 1) {
             int below = (top + STACK_CAPACITY - 1) % STACK_CAPACITY;
@@ -291,6 +306,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
             if (!(b.elevation >= best.elevation && b.weight >= best.weight)) break;
             top = below;
             --count;
+            newest = stack[top];
             best = b;
         }
 #endif
@@ -304,7 +320,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #if ESTIMATOR != 0 || OCCLUDERS == 1
             vec3 e = toward_eye(p);
             Occluder best = Occluder(-1.0, 0.0, 0.0);
-            if (count > 0) best = occluder(stack[top].xyz, p, e);
+            if (count > 0) best = occluder(newest.xyz, p, e);
 #endif
 #if ESTIMATOR != 0 || OCCLUDERS == 1
             vec3 w = slice_side(centre, p, e, side);
@@ -331,7 +347,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #endif
             int entry = top;
             Occluder occ = best;
-            vec4 vertex = stack[top];   // one private-array read per step: they are costly
+            vec4 vertex = newest;       // then one private-array read per step: they are costly
             bool linked = vertex.w > 0.5;   // the piece from this vertex to the one below
             vec2 at = vec2(0.0), newer = vec2(0.0);   // slice coordinates: this vertex, the one above
             COUNT(WORK_RECEIVERS);
@@ -384,14 +400,14 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
         }
 #endif
 #if OCCLUDERS == 1
-        bool link = count > 0 && same_surface(z, stack[top].z);
+        bool link = count > 0 && same_surface(z, newest.z);
 #if THICKNESS
         // A step deeper than the slab along the view ray is a gap, not a surface (a thin
         // occluder and what lies behind it), unless p's own slope to the ray explains it (a
         // surface seen grazing makes such steps). Without normals the depth alone decides.
         if (link) {
             vec3 e_line = toward_eye(p);
-            vec3 step = p - stack[top].xyz;
+            vec3 step = p - newest.xyz;
             float along = abs(dot(step, e_line));
             if (along > slab_thickness(p)) {
                 vec3 n = receiver_normal(texel);
@@ -401,21 +417,18 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
             }
         }
 #endif
-        if (link && count > 1 && stack[top].w > 0.5) {
-            vec3 d1 = stack[top].xyz - stack[(top + STACK_CAPACITY - 1) % STACK_CAPACITY].xyz;
-            vec3 d2 = p - stack[top].xyz;
+        if (link && count > 1 && newest.w > 0.5) {
+            vec3 d1 = newest.xyz - second.xyz;
+            vec3 d2 = p - newest.xyz;
             if (dot(d1, d2) > 0.0 && length(cross(d1, d2)) <= STRAIGHT_SINE * length(d1) * length(d2)) {
-                stack[top].xyz = p;   // p extends the straight piece
+                newest.xyz = p;   // p extends the straight piece
                 continue;
             }
         }
 #else
         bool link = false;
 #endif
-        // Push; a full ring overwrites its oldest entry (graceful overflow).
-        top = (top + 1) % STACK_CAPACITY;
-        stack[top] = vec4(p, link ? 1.0 : 0.0);
-        count = min(count + 1, STACK_CAPACITY);
+        push(vec4(p, link ? 1.0 : 0.0));
     }
 }
 
