@@ -44,8 +44,13 @@ def _compare(frame, ctx, use_normals=False, **settings):
     return gpu, ref
 
 
-@pytest.mark.parametrize("settings", CASES, ids=[str(c) for c in CASES])
-@pytest.mark.parametrize("use_normals", [False, True], ids=["depth", "normals"])
+# The widest layout (K = 64: 128 orientations in the twin, the slowest case by far) runs with
+# the app's normals only; its depth-only twin adds a minute and nothing the other cases lack.
+PAIRS = [(c, n) for n in (False, True) for c in CASES if n or c.get("directions") != 64]
+
+
+@pytest.mark.parametrize("settings,use_normals", PAIRS,
+                         ids=[f"{'normals' if n else 'depth'}-{c}" for c, n in PAIRS])
 def test_shader_matches_reference(ctx, demo_frame, settings, use_normals):
     gpu, ref = _compare(demo_frame, ctx, use_normals, **settings)
     assert gpu.shape == ref.shape

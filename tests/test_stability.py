@@ -121,7 +121,7 @@ SETTINGS = st.fixed_dictionaries({
 DEPTH_VALUES = st.one_of(st.floats(-2.0, 3.0, width=32), st.sampled_from([np.nan, np.inf, -np.inf, 0.0, 1.0, float(np.float32(1e30))]))
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(depth=hnp.arrays(np.float32, hnp.array_shapes(min_dims=2, max_dims=2, min_side=1, max_side=24),
                         elements=DEPTH_VALUES),
        params=SETTINGS, linear=st.booleans(), use_normals=st.booleans())

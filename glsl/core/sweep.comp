@@ -249,186 +249,291 @@ float sample_at(Orientation o, int line, int step, int phase, out ivec2 texel, o
     return row >= 0 && row < (o.layout_.x == 0 ? u_input_size.y : u_input_size.x) ? fetch_z(texel) : SKY_Z;
 }
 
-// Receivers `first_k` to `last_k` of the line (sign = +1 forward, k increasing; -1 backward)
-// and the samples after each up to the next receiver, continuing the stack as it stands.
-// Receivers are the line's sub-image texels, every INTERLEAVE * sample_spacing input texels;
-// the samples between them (none when the input is one cell) are occluders only, so that no
-// surface detail between a cell's texels is lost. `line_end`: the line's last receiver this way.
-void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_end, int sign) {
+// Whether a line point at view z `z` continues the surface of the stack's newest entry by depth.
+bool near_newest(float z) {
+#if OCCLUDERS == 1
+    return count > 0 && same_surface(z, newest.z);
+#else
+    return false;
+#endif
+}
+
+// Whether a line point p (view z `z`, on input texel `texel`) continues the surface of the
+// stack's newest entry: its depth agrees and, with a thickness prior, the step is no gap.
+bool links_to_newest(vec3 p, float z, ivec2 texel) {
+#if OCCLUDERS == 1
+    bool link = near_newest(z);
+#if THICKNESS
+    // A step deeper than the slab along the view ray is a gap, not a surface (a thin
+    // occluder and what lies behind it), unless p's own slope to the ray explains it (a
+    // surface seen grazing makes such steps). Without normals the depth alone decides.
+    if (link) {
+        vec3 e_line = toward_eye(p);
+        vec3 step = p - newest.xyz;
+        float along = abs(dot(step, e_line));
+        if (along > slab_thickness(p)) {
+            vec3 n = receiver_normal(texel);
+            float c = abs(dot(n, e_line)), s2 = max(dot(n, n) - c * c, 0.0);
+            float across = sqrt(max(dot(step, step) - along * along, 0.0));
+            link = s2 > 0.0 && along * c <= GRAZING_SLOPE * across * sqrt(s2);
+        }
+    }
+#endif
+    return link;
+#else
+    return false;
+#endif
+}
+
+// Whether affine depth a lies at fraction t between a0 and a1 on one plane (continues_plane's
+// tolerance: at t = 1/2 the same test).
+bool on_plane_between(float a0, float a, float a1, float t) {
+    return abs(a - mix(a0, a1, t)) <= 0.5 * PLANE_CONTINUITY * max(abs(a - a0), abs(a1 - a));
+}
+
+// Whether a linked p extends the newest straight piece (its direction within STRAIGHT_SINE).
+bool extends_piece(vec3 p, bool link) {
+    if (!(link && count > 1 && newest.w > 0.5)) return false;
+    vec3 d1 = newest.xyz - second.xyz;
+    vec3 d2 = p - newest.xyz;
+    return dot(d1, d2) > 0.0 && length(cross(d1, d2)) <= STRAIGHT_SINE * length(d1) * length(d2);
+}
+
+// The stack's upkeep for a line point: extend the straight piece, or push p.
+void add_to_stack(vec3 p, bool link) {
+    if (extends_piece(p, link)) newest.xyz = p;
+    else push(vec4(p, link ? 1.0 : 0.0));
+}
+
+#if OCCLUDERS == 0
+// The paper's maintenance: pop the top while the entry below dominates it at p; the top after.
+Occluder pop_dominated(vec3 p, vec3 e) {
+    Occluder best = Occluder(-1.0, 0.0, 0.0);
+    if (count > 0) best = occluder(newest.xyz, p, e);
+    while (count > 1) {
+        int below = (top + STACK_CAPACITY - 1) % STACK_CAPACITY;
+        Occluder b = occluder(stack[below].xyz, p, e);
+        if (!(b.elevation >= best.elevation && b.weight >= best.weight)) break;
+        top = below;
+        --count;
+        newest = stack[top];
+        best = b;
+    }
+    return best;
+}
+#endif
+
+// An occluder-only sample between two receivers (`phase` input texels after the earlier one).
+void occluder_sample(Orientation o, int line, int step, int phase) {
+    ivec2 texel;
+    int position;
+    float z = sample_at(o, line, step, phase, texel, position);
+    if (is_sky(z)) return;
+    COUNT(WORK_SAMPLES);
+    vec2 centre;
+    int axis = o.layout_.x;
+    float line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x, z, centre);
+    if (is_sky(line_z)) return;
+    vec3 p = view_position(centre, line_z);
+#if OCCLUDERS == 0
+    pop_dominated(p, toward_eye(p));
+#endif
+    add_to_stack(p, links_to_newest(p, line_z, texel));
+}
+
+#if !SWEEP_STATE
+// A receiver against the stack as it stands: its record for this orientation and direction.
+// p: its line point, at view z `z` in input-texel position `centre`, on `texel` (view z
+// texel_z). best: the paper's top occluder at p (OCCLUDERS 0).
+void receive(Orientation o, int slot, int sign, vec2 side, ivec2 texel, float texel_z, vec2 centre, vec3 p,
+             Occluder best) {
+    vec3 line_point = p;
+#if ESTIMATOR == 0 && OCCLUDERS == 0
+    vec3 e = toward_eye(p);
+#endif
+    {
+#if ESTIMATOR != 0
+        vec3 n = receiver_normal(texel);
+        vec3 p = on_tangent_plane(texel, texel_z, n, centre, line_point);
+#endif
+#if ESTIMATOR != 0 || OCCLUDERS == 1
+        vec3 e = toward_eye(p);
+        Occluder best = Occluder(-1.0, 0.0, 0.0);
+        if (count > 0) best = occluder(newest.xyz, p, e);
+#endif
+#if ESTIMATOR != 0 || OCCLUDERS == 1
+        vec3 w = slice_side(centre, p, e, side);
+#endif
+        bool hidden = false;
+#if ESTIMATOR == 0
+        float np_len = 1.0, tangent = FIXED_TANGENT;
+#else
+        vec2 ab = slice_normal(n, e, w, hidden);
+        float np_len = length(ab);
+        float tangent = -ab.y / np_len;
+#endif
+        // The projected normal lies at the tangent's angle minus 90 degrees.
+        vec2 cg = vec2(sqrt(max(0.0, 1.0 - tangent * tangent)), -tangent);
+        float horizon = tangent;       // cosine of the highest direction blocked so far
+        float occlusion = 0.0;
+#if BENT_NORMALS
+        vec2 moments = vec2(0.0);       // of the occluded directions, along e and w
+#endif
+#if OCCLUDERS == 1
+        int walk = hidden ? 0 : count;
+#else
+        int walk = hidden ? 0 : min(count, 1);
+#endif
+        int entry = top;
+        Occluder occ = best;
+        vec4 vertex = newest;       // then one private-array read per step: they are costly
+        bool linked = vertex.w > 0.5;   // the piece from this vertex to the one below
+        vec2 at = vec2(0.0), newer = vec2(0.0);   // slice coordinates: this vertex, the one above
+        COUNT(WORK_RECEIVERS);
+        for (int i = 0; i < walk; ++i) {
+            COUNT(WORK_VERTICES_WALKED);
+            bool piece = i > 0 && linked;
+            if (i > 0) {
+                entry = (entry + STACK_CAPACITY - 1) % STACK_CAPACITY;
+                vertex = stack[entry];
+                linked = vertex.w > 0.5;
+                occ = occluder(vertex.xyz, p, e);
+            }
+#if OCCLUDERS == 1
+            newer = at;
+            at = vec2(dot(vertex.xyz - p, w), occ.elevation * occ.dist);
+#endif
+            if (occ.dist == 0.0 || !(occ.elevation > horizon)) continue;
+            COUNT(WORK_VERTICES_RISING);
+#if OCCLUDERS == 1
+            if (piece) {
+                occlusion += piece_occlusion(newer, at, horizon, occ.elevation, cg);
+#if BENT_NORMALS
+                moments += piece_moments(newer, at, horizon, occ.elevation, cg);
+#endif
+            } else
+#endif
+            {
+                occlusion += falloff(occ.dist) * (measure_to(occ.elevation, cg) - measure_to(horizon, cg));
+#if BENT_NORMALS
+                moments += falloff(occ.dist) * (moments_to(occ.elevation, cg) - moments_to(horizon, cg));
+#endif
+            }
+            horizon = occ.elevation;
+        }
+        int idx = record_index(slot, texel);
+#if BENT_NORMALS
+        // The backward side is exactly -w of the forward one (view_position is affine in
+        // the texel centre at a fixed z): its w moment enters with the sweep's sign.
+        vec2 open_moments = moments_to(1.0, cg) - moments_to(tangent, cg) - moments;
+        Record record = np_len * vec4(occlusion, measure_to(1.0, cg) - measure_to(tangent, cg),
+                                      open_moments.x, float(sign) * open_moments.y);
+        records[idx] = sign > 0 ? record : records[idx] + record;
+#elif ESTIMATOR == 2
+        vec2 record = np_len * vec2(occlusion, measure_to(1.0, cg) - measure_to(tangent, cg));
+        records[idx] = sign > 0 ? record : records[idx] + record;   // both sides add up
+#else
+        float value = tangent + occlusion;                     // the paper's per-side value
+        records[idx] = sign > 0 ? value : clamp(records[idx] + value, 0.0, 2.0) * 0.5;
+#endif
+    }
+}
+#endif
+
+// Receivers `first_k` to `last_k` of the line (sign = +1 forward, k increasing; -1 backward),
+// each with the samples between it and the receiver before it, continuing the stack as it
+// stands. Receivers are the line's sub-image texels, every INTERLEAVE * sample_spacing input
+// texels; the input texels between two of them (none when the input is one cell) are
+// occluders only, so that no surface detail between a cell's texels is lost. They are swept
+// only where the surface bends: where the receiver extends the stack's straight piece, they
+// lie on it too and would only have extended it. `line_start`: the line's first receiver this
+// way (it has none before it). A sky receiver takes the samples before the next with it.
+void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_start, int sign) {
     int axis = o.layout_.x;
     vec2 side = -float(sign) * o.direction.xy;      // where earlier samples lie, in texels
     int period = INTERLEAVE * sign * u_sample_spacing, stride = period / OCCLUDER_SAMPLES;
     int first = INTERLEAVE * receiver_u(o, first_k);
     int last = INTERLEAVE * receiver_u(o, last_k);
-    int end = last_k == line_end ? last + stride : last + period;
-    int phase = 0;                                  // samples since the last receiver
-    for (int step = first; step != end; step += stride, phase = phase + 1 == OCCLUDER_SAMPLES ? 0 : phase + 1) {
-        ivec2 texel;
-        int position;
-        float z = sample_at(o, line, step, phase, texel, position);
-        if (phase == 0) {
-            // Skip a run of sky in this tight loop rather than in the full step below, a whole
-            // period at a time (the samples after a sky receiver go with it): the step after
-            // the loop is then the same kind of sample on every line of a SIMD group.
+    ivec2 texel;
+    int position;
+#if OCCLUDER_SAMPLES > 1
+    float previous_z = first_k != line_start ? sample_at(o, line, first - period, 0, texel, position) : SKY_Z;
+    bool after_surface = !is_sky(previous_z);   // the receiver before this one is a surface's
+#endif
+    for (int step = first; step != last + period; step += period) {
+        float z = sample_at(o, line, step, 0, texel, position);
+        vec2 centre;
+        float line_z = SKY_Z;
+        vec3 p = vec3(0.0);
+        // p and line_z computed; p continues the straight piece (by depth: the thickness prior
+        // decides links, not which texels are swept), so the samples before it are skipped
+        bool known = false, extends = false;
+#if OCCLUDER_SAMPLES > 1
+        if (after_surface) {
+            if (!is_sky(z)) {
+                line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x,
+                                     z, centre);
+                known = true;
+                if (!is_sky(line_z)) {
+                    p = view_position(centre, line_z);
+                    extends = extends_piece(p, near_newest(line_z));
+                }
+            }
+            // ... and the texels between lie on the plane of the two receivers' texels
+            for (int j = 1; j < OCCLUDER_SAMPLES && extends; ++j) {
+                ivec2 between;
+                int between_position;
+                float zq = sample_at(o, line, step - period + j * stride, j, between, between_position);
+                extends = !is_sky(zq) && on_plane_between(affine_depth(previous_z), affine_depth(zq), affine_depth(z),
+                                                          float(j) / float(OCCLUDER_SAMPLES));
+            }
+            if (!extends)
+                for (int j = 1; j < OCCLUDER_SAMPLES; ++j) occluder_sample(o, line, step - period + j * stride, j);
+        }
+#endif
+        // Skip a run of sky receivers in this tight loop rather than in the full step below:
+        // the step after the loop is then the same kind of sample on every line of a SIMD group.
+        if (is_sky(z)) {
             while (is_sky(z) && step != last) {
                 COUNT(WORK_SKY_STEPS);
                 step += period;
                 z = sample_at(o, line, step, 0, texel, position);
             }
             if (is_sky(z)) break;
-        } else if (is_sky(z)) {
-            continue;
+            known = false;
         }
+#if OCCLUDER_SAMPLES > 1
+        after_surface = true;
+        previous_z = z;
+#endif
         COUNT(WORK_SAMPLES);
-        vec2 centre;
-        float line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x,
-                                   z, centre);
+        if (!known) {
+            line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x, z, centre);
+            if (!is_sky(line_z)) p = view_position(centre, line_z);
+            extends = false;
+        }
         if (is_sky(line_z)) {
             // The line passes beyond its texel's horizon: it sees sky there. A receiver's record
             // says nothing (zero weight in the gather: V = 1 where no orientation says more).
 #if !SWEEP_STATE
-            if (phase == 0 && in_output(texel) && in_records(texel) && sign > 0)
+            if (in_output(texel) && in_records(texel) && sign > 0)
                 records[record_index(slot, texel)] = make_record(0.0, 0.0);
 #endif
             continue;
         }
-        float texel_z = z;
-        z = line_z;
-        vec3 p = view_position(centre, z);
-#if OCCLUDERS == 0
-        vec3 e = toward_eye(p);
         Occluder best = Occluder(-1.0, 0.0, 0.0);
-        if (count > 0) best = occluder(newest.xyz, p, e);
-        // The paper's maintenance: pop the top while the entry below dominates it here.
-        while (count > 1) {
-            int below = (top + STACK_CAPACITY - 1) % STACK_CAPACITY;
-            Occluder b = occluder(stack[below].xyz, p, e);
-            if (!(b.elevation >= best.elevation && b.weight >= best.weight)) break;
-            top = below;
-            --count;
-            newest = stack[top];
-            best = b;
-        }
+#if OCCLUDERS == 0
+        best = pop_dominated(p, toward_eye(p));
 #endif
 #if !SWEEP_STATE
-        vec3 line_point = p;
-        if (phase == 0 && in_output(texel) && in_records(texel)) {
-#if ESTIMATOR != 0
-            vec3 n = receiver_normal(texel);
-            vec3 p = on_tangent_plane(texel, texel_z, n, centre, line_point);
+        if (in_output(texel) && in_records(texel)) receive(o, slot, sign, side, texel, z, centre, p, best);
 #endif
-#if ESTIMATOR != 0 || OCCLUDERS == 1
-            vec3 e = toward_eye(p);
-            Occluder best = Occluder(-1.0, 0.0, 0.0);
-            if (count > 0) best = occluder(newest.xyz, p, e);
-#endif
-#if ESTIMATOR != 0 || OCCLUDERS == 1
-            vec3 w = slice_side(centre, p, e, side);
-#endif
-            bool hidden = false;
-#if ESTIMATOR == 0
-            float np_len = 1.0, tangent = FIXED_TANGENT;
-#else
-            vec2 ab = slice_normal(n, e, w, hidden);
-            float np_len = length(ab);
-            float tangent = -ab.y / np_len;
-#endif
-            // The projected normal lies at the tangent's angle minus 90 degrees.
-            vec2 cg = vec2(sqrt(max(0.0, 1.0 - tangent * tangent)), -tangent);
-            float horizon = tangent;       // cosine of the highest direction blocked so far
-            float occlusion = 0.0;
-#if BENT_NORMALS
-            vec2 moments = vec2(0.0);       // of the occluded directions, along e and w
-#endif
-#if OCCLUDERS == 1
-            int walk = hidden ? 0 : count;
-#else
-            int walk = hidden ? 0 : min(count, 1);
-#endif
-            int entry = top;
-            Occluder occ = best;
-            vec4 vertex = newest;       // then one private-array read per step: they are costly
-            bool linked = vertex.w > 0.5;   // the piece from this vertex to the one below
-            vec2 at = vec2(0.0), newer = vec2(0.0);   // slice coordinates: this vertex, the one above
-            COUNT(WORK_RECEIVERS);
-            for (int i = 0; i < walk; ++i) {
-                COUNT(WORK_VERTICES_WALKED);
-                bool piece = i > 0 && linked;
-                if (i > 0) {
-                    entry = (entry + STACK_CAPACITY - 1) % STACK_CAPACITY;
-                    vertex = stack[entry];
-                    linked = vertex.w > 0.5;
-                    occ = occluder(vertex.xyz, p, e);
-                }
-#if OCCLUDERS == 1
-                newer = at;
-                at = vec2(dot(vertex.xyz - p, w), occ.elevation * occ.dist);
-#endif
-                if (occ.dist == 0.0 || !(occ.elevation > horizon)) continue;
-                COUNT(WORK_VERTICES_RISING);
-#if OCCLUDERS == 1
-                if (piece) {
-                    occlusion += piece_occlusion(newer, at, horizon, occ.elevation, cg);
-#if BENT_NORMALS
-                    moments += piece_moments(newer, at, horizon, occ.elevation, cg);
-#endif
-                } else
-#endif
-                {
-                    occlusion += falloff(occ.dist) * (measure_to(occ.elevation, cg) - measure_to(horizon, cg));
-#if BENT_NORMALS
-                    moments += falloff(occ.dist) * (moments_to(occ.elevation, cg) - moments_to(horizon, cg));
-#endif
-                }
-                horizon = occ.elevation;
-            }
-            int idx = record_index(slot, texel);
-#if BENT_NORMALS
-            // The backward side is exactly -w of the forward one (view_position is affine in
-            // the texel centre at a fixed z): its w moment enters with the sweep's sign.
-            vec2 open_moments = moments_to(1.0, cg) - moments_to(tangent, cg) - moments;
-            Record record = np_len * vec4(occlusion, measure_to(1.0, cg) - measure_to(tangent, cg),
-                                          open_moments.x, float(sign) * open_moments.y);
-            records[idx] = sign > 0 ? record : records[idx] + record;
-#elif ESTIMATOR == 2
-            vec2 record = np_len * vec2(occlusion, measure_to(1.0, cg) - measure_to(tangent, cg));
-            records[idx] = sign > 0 ? record : records[idx] + record;   // both sides add up
-#else
-            float value = tangent + occlusion;                     // the paper's per-side value
-            records[idx] = sign > 0 ? value : clamp(records[idx] + value, 0.0, 2.0) * 0.5;
-#endif
-        }
-#endif
-#if OCCLUDERS == 1
-        bool link = count > 0 && same_surface(z, newest.z);
 #if THICKNESS
-        // A step deeper than the slab along the view ray is a gap, not a surface (a thin
-        // occluder and what lies behind it), unless p's own slope to the ray explains it (a
-        // surface seen grazing makes such steps). Without normals the depth alone decides.
-        if (link) {
-            vec3 e_line = toward_eye(p);
-            vec3 step = p - newest.xyz;
-            float along = abs(dot(step, e_line));
-            if (along > slab_thickness(p)) {
-                vec3 n = receiver_normal(texel);
-                float c = abs(dot(n, e_line)), s2 = max(dot(n, n) - c * c, 0.0);
-                float across = sqrt(max(dot(step, step) - along * along, 0.0));
-                link = s2 > 0.0 && along * c <= GRAZING_SLOPE * across * sqrt(s2);
-            }
-        }
-#endif
-        if (link && count > 1 && newest.w > 0.5) {
-            vec3 d1 = newest.xyz - second.xyz;
-            vec3 d2 = p - newest.xyz;
-            if (dot(d1, d2) > 0.0 && length(cross(d1, d2)) <= STRAIGHT_SINE * length(d1) * length(d2)) {
-                newest.xyz = p;   // p extends the straight piece
-                continue;
-            }
-        }
+        add_to_stack(p, links_to_newest(p, line_z, texel));
 #else
-        bool link = false;
+        if (extends) newest.xyz = p;      // known before the samples between were skipped
+        else add_to_stack(p, links_to_newest(p, line_z, texel));
 #endif
-        push(vec4(p, link ? 1.0 : 0.0));
     }
 }
 
@@ -467,11 +572,11 @@ void main() {
     for (int s = 0; s + 1 < line_segments.y; ++s) {
         if (direction == 0) {
             int k0 = ks.x + s * u_segment_length;
-            sweep(o, o.cell.w, line, k0, k0 + u_segment_length - 1, ks.y, 1);
+            sweep(o, o.cell.w, line, k0, k0 + u_segment_length - 1, ks.x, 1);
             store_stack(0, line_segments.x + s + 1);
         } else {
             int k1 = ks.x + (line_segments.y - 1 - s) * u_segment_length;   // this segment's first sample
-            sweep(o, o.cell.w, line, min(k1 + u_segment_length - 1, ks.y), k1, ks.x, -1);
+            sweep(o, o.cell.w, line, min(k1 + u_segment_length - 1, ks.y), k1, ks.y, -1);
             store_stack(1, line_segments.x + line_segments.y - 2 - s);
         }
     }
@@ -495,13 +600,13 @@ void main() {
     int item = segments[task.x].x + task.y;
     if (task.y > 0) load_stack(0, item);
 #endif
-    sweep(o, o.cell.w, line, k0, k1, ks.y, 1);
+    sweep(o, o.cell.w, line, k0, k1, ks.x, 1);
     count = 0;
     top = 0;
 #if SEGMENTED
     if (k1 < ks.y) load_stack(1, item);
 #endif
-    sweep(o, o.cell.w, line, k1, k0, ks.x, -1);
+    sweep(o, o.cell.w, line, k1, k0, ks.y, -1);
     store_work();
 }
 #endif
