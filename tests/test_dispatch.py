@@ -10,6 +10,7 @@ from lsao_gl.compute_pass import coprime_stride, fold_groups
 from lsao_gl.layout import sub_size
 from lsao_gl.lsao_pass import record_margin
 from lsao_gl.bench.baselines import HBAOPass
+from lsao_gl.bench.flow import EveryTexelBetweenPass
 from lsao_gl.projection import perspective
 from lsao_gl.testing import analytic
 
@@ -172,6 +173,13 @@ def test_work_counts_on_a_wall(ctx, settings):
             between = sweep["samples"] - receivers_everywhere
             assert 0.95 * (s.samples_per_receiver - 1) * 2 * lines_of_two <= between
             assert between <= (s.samples_per_receiver - 1) * 2 * lines_of_two
+            if not settings:     # the benchmark's flow before: every texel between two receivers
+                with EveryTexelBetweenPass(ctx, (w, h), guard_band=g) as every:
+                    every.count_work = True
+                    every.run(tex, perspective(60, w / h, 0.1, 100), linear_depth=True)
+                    per_receiver = every.work_counts()["sweep"]["samples"] / receivers_everywhere
+                    assert abs(per_receiver - s.samples_per_receiver) < 0.15
+                    assert np.array_equal(every.read(), ao.read())
             assert ("sweep_state" in counts) == ao.segments.segmented
             if ao.segments.segmented:    # the state stage replays the upkeep, receiving nothing
                 assert counts["sweep_state"]["receivers"] == 0 and counts["sweep_state"]["samples"] > 0

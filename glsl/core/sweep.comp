@@ -36,6 +36,9 @@
 #ifndef OCCLUDER_SAMPLES
 #define OCCLUDER_SAMPLES INTERLEAVE
 #endif
+#ifndef BETWEEN_WHERE_BENT   // 0 (benchmarks: the flow before): every texel between receivers
+#define BETWEEN_WHERE_BENT 1
+#endif
 layout(local_size_x = 64) in;
 #include "core/lines.glsl"
 
@@ -470,7 +473,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
         bool known = false, extends = false;
 #if OCCLUDER_SAMPLES > 1
         if (after_surface) {
-            if (!is_sky(z)) {
+            if (BETWEEN_WHERE_BENT == 1 && !is_sky(z)) {
                 line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x,
                                      z, centre);
                 known = true;
