@@ -145,6 +145,20 @@ float measure_to(float c, vec2 cg) {
 #endif
 }
 
+// The falloff at hit distances t = |area / cross| (falloff(t) with one division, not two: the
+// pieces' integrals are the walk's costliest arithmetic). A direction parallel to the piece
+// (cross 0) never hits it: 0, where the falloff of a far hit tends (and no inf or denormal
+// from a division by ~0: slow on CPUs, and on every plane, whose own piece lies along the
+// receiver's tangent); a receiver on the piece's line (area 0) is at distance 0.
+vec2 hit_falloff(vec2 area, vec2 cross_dir) {
+    vec2 a2 = area * area, rc2 = u_radius * u_radius * cross_dir * cross_dir;
+#if FALLOFF_QUADRATIC
+    return mix(max(vec2(0.0), 1.0 - a2 / max(rc2, vec2(1.0e-37))), vec2(1.0), equal(a2, vec2(0.0)));
+#else
+    return mix(rc2 / max(rc2 + a2, vec2(1.0e-37)), vec2(1.0), equal(a2, vec2(0.0)));
+#endif
+}
+
 // Falloff-weighted measure of the directions lo..hi toward the straight piece from a to b,
 // both in slice coordinates (along w, along e) relative to the receiver: each direction's hit
 // distance is exact; two-point Gauss over the directions.
@@ -154,12 +168,8 @@ float piece_occlusion(vec2 a, vec2 b, float lo, float hi, vec2 cg) {
     float half_width = 0.5 * (hi - lo), mid = 0.5 * (hi + lo);
     vec2 c = vec2(mid - half_width * GAUSS_NODE, mid + half_width * GAUSS_NODE);
     vec2 cross_dir = sqrt(max(vec2(0.0), 1.0 - c * c)) * m.y - c * m.x;
-    // A direction parallel to the piece never hits it: cap t where the falloff is ~1e-8 of its
-    // peak, not at float range (a far cap made F * measure denormal: slow on CPUs, and on every
-    // plane, whose own piece lies along the receiver's tangent).
-    float far_hit = 1.0e4 * u_radius;
-    vec2 t = min(abs(area) / max(abs(cross_dir), vec2(1.0e-30)), vec2(far_hit));
-    return (falloff(t.x) * density(c.x, cg) + falloff(t.y) * density(c.y, cg)) * half_width;
+    vec2 f = hit_falloff(vec2(area), cross_dir);
+    return (f.x * density(c.x, cg) + f.y * density(c.y, cg)) * half_width;
 }
 
 #if BENT_NORMALS
@@ -179,8 +189,7 @@ vec2 piece_moments(vec2 a, vec2 b, float lo, float hi, vec2 cg) {
     vec2 c = vec2(mid - half_width * GAUSS_NODE, mid + half_width * GAUSS_NODE);
     vec2 s = sqrt(max(vec2(0.0), 1.0 - c * c));
     vec2 cross_dir = s * m.y - c * m.x;
-    vec2 t = min(abs(area) / max(abs(cross_dir), vec2(1.0e-30)), vec2(1.0e4 * u_radius));
-    vec2 f = vec2(falloff(t.x) * density(c.x, cg), falloff(t.y) * density(c.y, cg));
+    vec2 f = hit_falloff(vec2(area), cross_dir) * vec2(density(c.x, cg), density(c.y, cg));
     return vec2(dot(f, c), dot(f, s)) * half_width;
 }
 #endif
