@@ -251,10 +251,6 @@ class LSAOPass(ComputePass):
         self._set_rotation(frame_rotation(frame, self.settings.interleave))
         return super().run(depth, projection, normals, linear_depth=linear_depth)
 
-    def _sweep_variant(self, normal_source: int) -> dict:
-        """The sweep's compile-time switches (the benchmark's flow steps override this)."""
-        return sweep_variant(self.settings, normal_source, self.segments)
-
     def _gather_variant(self) -> dict:
         """The gather's compile-time switches: its output (merged by the reconstruction or not)
         and, at line and sample spacing 1, the pixel's own records in place of the taps."""
@@ -338,7 +334,7 @@ class LSAOPass(ComputePass):
             iw, ih = self.input_size
             self._stage("normals", from_depth, ((iw + 7) // 8, (ih + 7) // 8))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
-        variant = self._sweep_variant(source)
+        variant = sweep_variant(s, source, self.segments)
         if self.count_work:
             if self._counters is None:
                 self._counters = self.ctx.buffer(reserve=8 * len(WORK_COUNTERS))

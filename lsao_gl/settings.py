@@ -77,12 +77,10 @@ class Settings:
         taken as different surfaces: a sample between them is not interpolated, and a gather
         tap's weight falls linearly to 0 at it.
     dense_occluders: with interleaved sets (``interleave`` > 1), also sweep the input texels
-        between a set's receivers along each line, as occluders only, wherever the line's
-        surface bends between the two receivers (True: no surface detail between a cell's
-        texels is missed by its set; where a receiver extends the stack's straight piece and
-        the texels between lie on the plane of the two receivers' texels, they would only have
-        extended it and are skipped), or only the set's own receivers (False: about 0.9x the
-        sweep on the courtyard; docs/benchmark.md gives what it costs in error).
+        between a set's receivers along each line, as occluders only (True: ``interleave``
+        samples per receiver, so no surface detail between a cell's texels is missed by its
+        set), or only the set's own receivers (False: half the sweep's samples with 2 x 2
+        sets, a quarter with 4 x 4; docs/benchmark.md gives what it costs in error).
     interleave: n, 1, 2 or 4. Each pixel of an n x n block gets the K directions rotated by
         its own fraction of 2 pi / K (its cell's sub-image is swept with them, the line work
         staying that of one set), and an edge-aware reconstruction merges the block: n^2 K
@@ -158,9 +156,8 @@ class Settings:
 
     @property
     def samples_per_receiver(self) -> int:
-        """Samples each line may walk per receiver: the receiver and, with ``dense_occluders``,
-        the input texels between it and the set's receiver before it (swept where the surface
-        bends), else the receiver alone."""
+        """Samples each line walks per receiver: the input texels between two receivers of a
+        set with ``dense_occluders``, else the receiver alone."""
         return self.interleave if self.dense_occluders else 1
 
     @property

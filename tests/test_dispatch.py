@@ -7,10 +7,8 @@ import pytest
 
 import lsao_gl
 from lsao_gl.compute_pass import coprime_stride, fold_groups
-from lsao_gl.layout import sub_size
 from lsao_gl.lsao_pass import record_margin
 from lsao_gl.bench.baselines import HBAOPass
-from lsao_gl.bench.flow import EveryTexelBetweenPass
 from lsao_gl.projection import perspective
 from lsao_gl.testing import analytic
 
@@ -146,10 +144,8 @@ def test_records_that_fit_no_band_are_a_clear_error(ctx, monkeypatch):
 def test_work_counts_on_a_wall(ctx, settings):
     """The sweep's counters (LSAOPass.count_work) on a wall facing the camera: every output pixel
     is a receiver of one line per orientation of its set, both ways; the wall is one straight
-    piece, so a receiver walks at most its two vertices. Every receiver is sampled; dense occluders
-    add the input texels between two receivers only where the line's surface bends, which on a
-    plane is before each line's second receiver (its stack holds one entry: no straight piece
-    yet to extend)."""
+    piece, so a receiver walks at most its two vertices; dense occluders sample each input texel of
+    a line, receivers only every interleave-th."""
     w, h, g = 48, 40, 4
     depth = np.full((h + 2 * g, w + 2 * g), 5.0, np.float32)
     tex = ctx.texture((w + 2 * g, h + 2 * g), 1, depth.tobytes(), dtype="f4")
@@ -162,24 +158,9 @@ def test_work_counts_on_a_wall(ctx, settings):
             assert sweep["receivers"] == 2 * ao.settings.orientation_count * w * h
             assert sweep["receivers"] <= sweep["vertices_walked"] <= 2 * sweep["receivers"]
             assert sweep["vertices_rising"] <= sweep["vertices_walked"] and sweep["sky_steps"] == 0
-            s = ao.settings
-            receivers_everywhere = 2 * s.orientation_count * (w + 2 * g) * (h + 2 * g)
-            lines_of_two = 0    # lines with a second receiver
-            for o in ao.orientations:
-                major, minor = sub_size(ao.input_size, o.cell, s.interleave)[::1 if o.axis == 0 else -1]
-                extents = [o.samples(j, major, minor, s.sample_spacing, o.sample_phase) for j in range(o.line_count)]
-                lines_of_two += sum(hi > lo for lo, hi in extents)
-            # (less the few of those that fall outside the input at its edges: sky)
-            between = sweep["samples"] - receivers_everywhere
-            assert 0.95 * (s.samples_per_receiver - 1) * 2 * lines_of_two <= between
-            assert between <= (s.samples_per_receiver - 1) * 2 * lines_of_two
-            if not settings:     # the benchmark's flow before: every texel between two receivers
-                with EveryTexelBetweenPass(ctx, (w, h), guard_band=g) as every:
-                    every.count_work = True
-                    every.run(tex, perspective(60, w / h, 0.1, 100), linear_depth=True)
-                    per_receiver = every.work_counts()["sweep"]["samples"] / receivers_everywhere
-                    assert abs(per_receiver - s.samples_per_receiver) < 0.15
-                    assert np.array_equal(every.read(), ao.read())
+            receivers_everywhere = 2 * ao.settings.orientation_count * (w + 2 * g) * (h + 2 * g)
+            per_receiver = sweep["samples"] / receivers_everywhere
+            assert abs(per_receiver - ao.settings.samples_per_receiver) < 0.15
             assert ("sweep_state" in counts) == ao.segments.segmented
             if ao.segments.segmented:    # the state stage replays the upkeep, receiving nothing
                 assert counts["sweep_state"]["receivers"] == 0 and counts["sweep_state"]["samples"] > 0

@@ -155,9 +155,10 @@ def test_thickness_leaves_open_planes_and_the_crease_alone(ctx):
 
 # ---- bent normals ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("use_normals", [False, True], ids=["depth", "normals"])
-@pytest.mark.parametrize("settings", [dict(), dict(directions=6, thickness=0.2), dict(falloff="quadratic")],
-                         ids=["default", "K=6 thick", "quadratic"])
+@pytest.mark.parametrize("settings,use_normals", [(dict(), False), (dict(), True),
+                                                  (dict(directions=6, thickness=0.2), True),
+                                                  (dict(falloff="quadratic"), False)],
+                         ids=["default-depth", "default-normals", "K=6 thick-normals", "quadratic-depth"])
 def test_bent_normals_match_the_twin(ctx, demo_frame, use_normals, settings):
     v, bent, _, _ = _run(ctx, demo_frame, normals=use_normals, bent_normals=True, **settings)
     view_z = numpy_twin.linearize(demo_frame.depth, demo_frame.projection)

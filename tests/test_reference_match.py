@@ -44,9 +44,13 @@ def _compare(frame, ctx, use_normals=False, **settings):
     return gpu, ref
 
 
-# The widest layout (K = 64: 128 orientations in the twin, the slowest case by far) runs with
-# the app's normals only; its depth-only twin adds a minute and nothing the other cases lack.
-PAIRS = [(c, n) for n in (False, True) for c in CASES if n or c.get("directions") != 64]
+# Every case runs with the app's normals; with normals reconstructed from depth too where the
+# settings change how receivers use normals (estimators, occluder modes, falloffs, one set). The
+# layout's cases (spacings, segments, capacities, sets, K = 64: the slowest by far) sweep and
+# gather the same way with either source.
+LAYOUT_KEYS = {"directions", "line_spacing", "sample_spacing", "stack_capacity", "segment_length", "dense_occluders"}
+PAIRS = [(c, n) for n in (False, True) for c in CASES
+         if n or not (LAYOUT_KEYS & set(c) or c.get("interleave") == 4)]
 
 
 @pytest.mark.parametrize("settings,use_normals", PAIRS,

@@ -58,7 +58,7 @@ def test_radius_from_sub_pixel_to_beyond_the_screen(ctx, demo_frame):
     assert all(a >= b - 1e-3 for a, b in zip(means, means[1:]))     # more radius, more occlusion
 
 
-@pytest.mark.parametrize("capacity", [2, 3, 16, 64])
+@pytest.mark.parametrize("capacity", [2, 3, 16])      # 64, the largest, in test_reference_match
 def test_depth_spikes_overflow_the_stack(ctx, capacity):
     rng = np.random.default_rng(3)
     lin = (5.0 + rng.random((48, 64)) * 3.0).astype(np.float32)       # a field of spikes

@@ -36,9 +36,6 @@
 #ifndef OCCLUDER_SAMPLES
 #define OCCLUDER_SAMPLES INTERLEAVE
 #endif
-#ifndef BETWEEN_WHERE_BENT   // 0 (benchmarks: the flow before): every texel between receivers
-#define BETWEEN_WHERE_BENT 1
-#endif
 layout(local_size_x = 64) in;
 #include "core/lines.glsl"
 
@@ -261,20 +258,11 @@ float sample_at(Orientation o, int line, int step, int phase, out ivec2 texel, o
     return row >= 0 && row < (o.layout_.x == 0 ? u_input_size.y : u_input_size.x) ? fetch_z(texel) : SKY_Z;
 }
 
-// Whether a line point at view z `z` continues the surface of the stack's newest entry by depth.
-bool near_newest(float z) {
-#if OCCLUDERS == 1
-    return count > 0 && same_surface(z, newest.z);
-#else
-    return false;
-#endif
-}
-
 // Whether a line point p (view z `z`, on input texel `texel`) continues the surface of the
 // stack's newest entry: its depth agrees and, with a thickness prior, the step is no gap.
 bool links_to_newest(vec3 p, float z, ivec2 texel) {
 #if OCCLUDERS == 1
-    bool link = near_newest(z);
+    bool link = count > 0 && same_surface(z, newest.z);
 #if THICKNESS
     // A step deeper than the slab along the view ray is a gap, not a surface (a thin
     // occluder and what lies behind it), unless p's own slope to the ray explains it (a
@@ -295,12 +283,6 @@ bool links_to_newest(vec3 p, float z, ivec2 texel) {
 #else
     return false;
 #endif
-}
-
-// Whether affine depth a lies at fraction t between a0 and a1 on one plane (continues_plane's
-// tolerance: at t = 1/2 the same test).
-bool on_plane_between(float a0, float a, float a1, float t) {
-    return abs(a - mix(a0, a1, t)) <= 0.5 * PLANE_CONTINUITY * max(abs(a - a0), abs(a1 - a));
 }
 
 // Whether a linked p extends the newest straight piece (its direction within STRAIGHT_SINE).
@@ -335,7 +317,7 @@ Occluder pop_dominated(vec3 p, vec3 e) {
 }
 #endif
 
-// An occluder-only sample between two receivers (`phase` input texels after the earlier one).
+// An occluder-only sample between two receivers: the `phase`-th after the earlier one.
 void occluder_sample(Orientation o, int line, int step, int phase) {
     ivec2 texel;
     int position;
@@ -453,13 +435,14 @@ void receive(Orientation o, int slot, int sign, vec2 side, ivec2 texel, float te
 #endif
 
 // Receivers `first_k` to `last_k` of the line (sign = +1 forward, k increasing; -1 backward),
-// each with the samples between it and the receiver before it, continuing the stack as it
+// each after the samples between it and the receiver before it, continuing the stack as it
 // stands. Receivers are the line's sub-image texels, every INTERLEAVE * sample_spacing input
 // texels; the input texels between two of them (none when the input is one cell) are
-// occluders only, so that no surface detail between a cell's texels is lost. They are swept
-// only where the surface bends: where the receiver extends the stack's straight piece, they
-// lie on it too and would only have extended it. `line_start`: the line's first receiver this
-// way (it has none before it). A sky receiver takes the samples before the next with it.
+// occluders only, so that no surface detail between a cell's texels is lost. A receiver's
+// iteration sweeps those before it in a short inner loop (a flat loop alternating receivers
+// and occluder samples ran the receiver's whole body masked, and was slower on a CPU renderer).
+// `line_start`: the line's first receiver this way (none before it). A sky receiver takes the
+// samples after it with it.
 void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_start, int sign) {
     int axis = o.layout_.x;
     vec2 side = -float(sign) * o.direction.xy;      // where earlier samples lie, in texels
@@ -469,61 +452,30 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
     ivec2 texel;
     int position;
 #if OCCLUDER_SAMPLES > 1
-    float previous_z = first_k != line_start ? sample_at(o, line, first - period, 0, texel, position) : SKY_Z;
-    bool after_surface = !is_sky(previous_z);   // the receiver before this one is a surface's
+    // whether the receiver before this one is a surface's (its samples after it count)
+    bool after_surface = first_k != line_start && !is_sky(sample_at(o, line, first - period, 0, texel, position));
 #endif
     for (int step = first; step != last + period; step += period) {
-        float z = sample_at(o, line, step, 0, texel, position);
-        vec2 centre;
-        float line_z = SKY_Z;
-        vec3 p = vec3(0.0);
-        // p and line_z computed; p continues the straight piece (by depth: the thickness prior
-        // decides links, not which texels are swept), so the samples before it are skipped
-        bool known = false, extends = false;
 #if OCCLUDER_SAMPLES > 1
-        if (after_surface) {
-            if (BETWEEN_WHERE_BENT == 1 && !is_sky(z)) {
-                line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x,
-                                     z, centre);
-                known = true;
-                if (!is_sky(line_z)) {
-                    p = view_position(centre, line_z);
-                    extends = extends_piece(p, near_newest(line_z));
-                }
-            }
-            // ... and the texels between lie on the plane of the two receivers' texels
-            for (int j = 1; j < OCCLUDER_SAMPLES && extends; ++j) {
-                ivec2 between;
-                int between_position;
-                float zq = sample_at(o, line, step - period + j * stride, j, between, between_position);
-                extends = !is_sky(zq) && on_plane_between(affine_depth(previous_z), affine_depth(zq), affine_depth(z),
-                                                          float(j) / float(OCCLUDER_SAMPLES));
-            }
-            if (!extends)
-                for (int j = 1; j < OCCLUDER_SAMPLES; ++j) occluder_sample(o, line, step - period + j * stride, j);
-        }
+        if (after_surface)
+            for (int j = 1; j < OCCLUDER_SAMPLES; ++j) occluder_sample(o, line, step - period + j * stride, j);
 #endif
+        float z = sample_at(o, line, step, 0, texel, position);
         // Skip a run of sky receivers in this tight loop rather than in the full step below:
         // the step after the loop is then the same kind of sample on every line of a SIMD group.
-        if (is_sky(z)) {
-            while (is_sky(z) && step != last) {
-                COUNT(WORK_SKY_STEPS);
-                step += period;
-                z = sample_at(o, line, step, 0, texel, position);
-            }
-            if (is_sky(z)) break;
-            known = false;
+        while (is_sky(z) && step != last) {
+            COUNT(WORK_SKY_STEPS);
+            step += period;
+            z = sample_at(o, line, step, 0, texel, position);
         }
+        if (is_sky(z)) break;
 #if OCCLUDER_SAMPLES > 1
         after_surface = true;
-        previous_z = z;
 #endif
         COUNT(WORK_SAMPLES);
-        if (!known) {
-            line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x, z, centre);
-            if (!is_sky(line_z)) p = view_position(centre, line_z);
-            extends = false;
-        }
+        vec2 centre;
+        float line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x, z,
+                                   centre);
         if (is_sky(line_z)) {
             // The line passes beyond its texel's horizon: it sees sky there. A receiver's record
             // says nothing (zero weight in the gather: V = 1 where no orientation says more).
@@ -533,6 +485,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #endif
             continue;
         }
+        vec3 p = view_position(centre, line_z);
         Occluder best = Occluder(-1.0, 0.0, 0.0);
 #if OCCLUDERS == 0
         best = pop_dominated(p, toward_eye(p));
@@ -540,12 +493,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #if !SWEEP_STATE
         if (in_output(texel) && in_records(texel)) receive(o, slot, sign, side, texel, z, centre, p, best);
 #endif
-#if THICKNESS
         add_to_stack(p, links_to_newest(p, line_z, texel));
-#else
-        if (extends) newest.xyz = p;      // known before the samples between were skipped
-        else add_to_stack(p, links_to_newest(p, line_z, texel));
-#endif
     }
 }
 

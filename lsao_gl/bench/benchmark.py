@@ -261,12 +261,12 @@ def flow_sections(ctx, repeats: int, quick: bool, out, load: float, timer: str) 
         "the data flow's changes that can still be switched off, each added to the one above: the automatic "
         "segments a large GPU gets (a state stage, checkpoints) against whole lines where the lines already fill "
         "the device (this CPU renderer), then the gather reading the pixel's own records at unit spacing instead "
-        "of evaluating 8 candidate taps per orientation (both bit-identical), then the texels between a set's "
-        "receivers swept only where the line's surface bends (where a receiver extends the stack's straight "
-        "piece, and the texels between lie on the plane of the two receivers' texels, they would only have "
-        "extended it; the output changes a little, docs/accuracy.md). Gone and not timed here: the surface-slope "
-        "stage (a vec4 per input texel, now evaluated in the sweep) and the stack's newest two entries read "
-        "from the private array at every sample (now in registers; bit-identical). "
+        "of evaluating 8 candidate taps per orientation (both bit-identical). Gone, and not timed here: the "
+        "surface-slope stage (a vec4 per input texel, now evaluated in the sweep), the stack's newest two "
+        "entries read from the private array at every sample (now in registers) and the flat sample loop "
+        "that ran a receiver's whole body masked for the occluder-only samples between two receivers (each "
+        "receiver now sweeps those before it in an inner loop); together about 0.8x the sweep against the "
+        "previous release's shaders in alternating runs, the same output to 2e-7. "
         "`dense_occluders=False` is a step not in the default (it loses 7 % on the Cornell box at 320x180, "
         "docs/accuracy.md). The error column is the mean |V - V_ray-traced| on the same scene and camera at "
         f"{flow.ERROR_SIZE[0]}x{flow.ERROR_SIZE[1]} ({flow.ERROR_RAYS} rays per pixel). `CPU time` is the "
@@ -296,7 +296,7 @@ def bytes_sections(ctx, quick: bool) -> list:
     return [
         f"## What the sweep does, counted ({size[0]}x{size[1]} courtyard)", "",
         "The sweep's counters (`LSAOPass.count_work`), per non-sky output pixel: line samples through the stack's "
-        "upkeep (with dense occluders, the texels between a set's receivers where the surface bends too), sky receivers skipped, "
+        "upkeep (with dense occluders, the texels between a set's receivers too), sky receivers skipped, "
         "receivers evaluated (one per orientation of the pixel's set and direction), polyline vertices walked "
         "by them and those that rose above the horizon (their pieces integrated).", "",
         *markdown_table(flow.WORK_HEADER, work_rows), "",

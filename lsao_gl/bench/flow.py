@@ -1,8 +1,7 @@
 """``lsao bench`` (first sections): the whole frame against the peers, step by step.
 
 Each change of the data flow as a ratio of one run (the steps that can still be switched off:
-the segments a GPU gets, the taps of the general gather, every texel between two receivers
-swept), every preset beside XeGTAO's four
+the segments a GPU gets, the taps of the general gather), every preset beside XeGTAO's four
 and HBAO+ on the courtyard and on a curved scene at 1280x720, the frontier of time against the
 ray-traced error, the work the sweep does (its counters), the bytes every stage requests per
 1080p frame, and the memory each pass holds per resolution.
@@ -31,16 +30,8 @@ MEMORY_SIZES = ((640, 360), (1280, 720), (1920, 1080), (3840, 2160))
 OLD = "old flow: GPU segments, gather taps"
 
 
-class EveryTexelBetweenPass(LSAOPass):
-    """The pass whose sets sweep every input texel between two receivers, as the flow did
-    before they were swept only where the line's surface bends."""
-
-    def _sweep_variant(self, normal_source: int) -> dict:
-        return dict(super()._sweep_variant(normal_source), BETWEEN_WHERE_BENT=0)
-
-
-class TapGatherPass(EveryTexelBetweenPass):
-    """... and with the general gather (8 candidate taps per orientation) at every spacing:
+class TapGatherPass(LSAOPass):
+    """The pass with the general gather (8 candidate taps per orientation) at every spacing:
     the flow before the unit-spacing gather read the pixel's own records."""
 
     def _gather_variant(self) -> dict:
@@ -62,9 +53,7 @@ def methods(size, guard: int, limit: int) -> list:
     gpu_length = gpu_segment_length(Settings(), size, guard, limit)
     steps = [(OLD, TapGatherPass, dict(settings=Settings(segment_length=gpu_length))),
              ("+ whole lines on this device (automatic segments)", TapGatherPass, dict(settings=Settings())),
-             ("+ the pixel's own records", EveryTexelBetweenPass, dict(settings=Settings())),
-             ("+ the texels between receivers only where the surface bends (the default)", LSAOPass,
-              dict(settings=Settings())),
+             ("+ the pixel's own records (the default)", LSAOPass, dict(settings=Settings())),
              ("+ receivers only (dense_occluders=False)", LSAOPass, dict(settings=Settings(dense_occluders=False)))]
     presets = [(f"LSAO {name}", LSAOPass, dict(settings=Settings.preset(name))) for name in PRESETS]
     peers = ([(f"XeGTAO {q}", XeGTAOPass, dict(quality=q)) for q in XEGTAO_PRESETS]

@@ -213,11 +213,6 @@ def line_sample(axis, x, position, row, view_z, slopes, projection):
     return z, cx, cy
 
 
-def on_plane_between(a0, a, a1, t):
-    """glsl/core/sweep.comp on_plane_between: affine depth a at fraction t between a0 and a1 on one plane."""
-    return np.abs(a - (a0 + (a1 - a0) * t)) <= 0.5 * PLANE_CONTINUITY * np.maximum(np.abs(a - a0), np.abs(a1 - a))
-
-
 def _sweep_orientation(o, view_z, slopes, projection, settings, normals, records):
     """glsl/core/sweep.comp for every line of one orientation (vectorised over the lines)."""
     h_in, w_in = view_z.shape
@@ -228,7 +223,6 @@ def _sweep_orientation(o, view_z, slopes, projection, settings, normals, records
     major, minor = sub if o.axis == 0 else sub[::-1]
     minor_in = h_in if o.axis == 0 else w_in
     cell_major = o.cell[0] if o.axis == 0 else o.cell[1]
-    cell_minor = o.cell[1] if o.axis == 0 else o.cell[0]
     s = settings.sample_spacing
     cap = settings.stack_capacity
     polyline = settings.occluders == "stack"
@@ -238,47 +232,78 @@ def _sweep_orientation(o, view_z, slopes, projection, settings, normals, records
     lo, hi = extents[:, 0], extents[:, 1]
     receivers = np.maximum(hi - lo + 1, 0)
     m = settings.samples_per_receiver
-    if receivers.size == 0 or receivers.max() <= 0:
+    samples = np.where(receivers > 0, m * (receivers - 1) + 1, 0)     # receivers and the samples between
+    if samples.size == 0 or samples.max() <= 0:
         return
-
-    def texel_z(live, step, phase):
-        """The input texel of a line's sample (a receiver at phase 0) and its view z (NaN: sky)."""
-        position = fixed_minor(o, live, step, n)
-        if phase == 0:
-            u = step // n
-            row, x = n * o.row(live, u) + cell_minor, n * u + cell_major
-            inside = np.ones(len(live), dtype=bool)
-        else:
-            row, x = position // FIX_ONE, step + cell_major
-            inside = (row >= 0) & (row < minor_in)
-        row_c = np.clip(row, 0, minor_in - 1)
-        return np.where(inside, view_z[row_c, x] if o.axis == 0 else view_z[x, row_c], np.nan), row, x, position
-
-    def line_point(x, row, position):
-        z, cx, cy = line_sample(o.axis, x, position, row, view_z, slopes, projection)
-        tx, ty = (x, row) if o.axis == 0 else (row, x)
-        with np.errstate(invalid="ignore"):
-            p = projection.view_position(cx, cy, z, (w_in, h_in))
-        return z, cx, cy, tx, ty, p
-
     for sign in (1, -1):
         side = (-sign * o.step[0], -sign * o.step[1])
-        period, stride = sign * s * n, sign * s * (n // m)     # input texels between receivers, samples
         first = n * ((lo if sign > 0 else hi) * s + o.sample_phase)
         stack = np.zeros((o.line_count, cap, 3))
         linked = np.zeros((o.line_count, cap), dtype=bool)   # continues the entry below it
         count = np.zeros(o.line_count, dtype=np.int64)
         top = np.zeros(o.line_count, dtype=np.int64)
-        previous_z = np.full(o.line_count, np.nan)           # the last receiver's texel z (NaN: sky, none)
-
-        def links(live, p, z, tx, ty, prior=True):
-            """links_to_newest: p continues the surface of its line's newest entry (near_newest:
-            by depth alone, without the thickness prior)."""
+        receiver_sky = np.zeros(o.line_count, dtype=bool)
+        for t in range(int(samples.max())):
+            phase = t % m
+            live = lines[t < samples]
+            step = first[live] + sign * s * (n // m) * t
+            position = fixed_minor(o, live, step, n)
+            if phase == 0:
+                u = step // n
+                v = o.row(live, u)
+                row, x = n * v + (o.cell[1] if o.axis == 0 else o.cell[0]), n * u + cell_major
+                inside = np.ones(len(live), dtype=bool)
+            else:
+                row, x = position // FIX_ONE, step + cell_major
+                inside = (row >= 0) & (row < minor_in)
+            row_c = np.clip(row, 0, minor_in - 1)
+            z0 = np.where(inside, view_z[row_c, x] if o.axis == 0 else view_z[x, row_c], np.nan)
+            if phase == 0:
+                receiver_sky[live] = np.isnan(z0)
+            # a receiver that is sky takes the samples up to the next receiver with it
+            keep = ~np.isnan(z0) & ~receiver_sky[live]
+            live, row, x, position = live[keep], row[keep], x[keep], position[keep]
+            if live.size == 0:
+                continue
+            z, cx, cy = line_sample(o.axis, x, position, row, view_z, slopes, projection)
+            tx, ty = (x, row) if o.axis == 0 else (row, x)
+            beyond = np.isnan(z)      # past its texel's horizon: sky there; a receiver's record is neutral
+            if phase == 0 and sign > 0 and beyond.any():
+                bx, by = tx[beyond] - g, ty[beyond] - g
+                inside = (bx >= 0) & (bx < out_w) & (by >= 0) & (by < out_h)
+                records[o.slot, by[inside], bx[inside]] = 0.0
+                records[o.slot, by[inside], bx[inside], 1] = 0.0 if settings.estimator == "cosine" else 1.0
+            live, x, row, tx, ty, z, cx, cy = (a[~beyond] for a in (live, x, row, tx, ty, z, cx, cy))
+            if live.size == 0:
+                continue
+            p = projection.view_position(cx, cy, z, (w_in, h_in))
+            e = toward_eye(p, projection)
+            best_c, best_w, _ = occluder(stack[live, top[live]], p, e, settings)
+            while not polyline:   # the paper's pops; stack mode keeps the whole polyline
+                below = (top[live] - 1) % cap
+                b_c, b_w, _ = occluder(stack[live, below], p, e, settings)
+                pop = (count[live] > 1) & (b_c >= best_c) & (b_w >= best_w)
+                if not pop.any():
+                    break
+                top[live[pop]] = below[pop]
+                count[live[pop]] -= 1
+                best_c = np.where(pop, b_c, best_c)
+                best_w = np.where(pop, b_w, best_w)
+            qx, qy = tx - g, ty - g
+            recv = (phase == 0) & (qx >= 0) & (qx < out_w) & (qy >= 0) & (qy < out_h)
+            if np.any(recv):
+                r = np.nonzero(recv)[0]
+                pr, er = p[r], e[r]
+                if normals is not None:
+                    pr = on_tangent_plane(tx[r], ty[r], cx[r], cy[r], pr, view_z, normals, projection)
+                    er = toward_eye(pr, projection)
+                _receive(r, live, tx, ty, cx, cy, pr, er, side, sign, o.slot, stack, linked, count,
+                         top, projection, settings, normals, records, (w_in, h_in), (qx, qy))
+            # Stack mode keeps a polyline: a straight continuation moves the piece's end.
             top_i = top[live]
             with np.errstate(divide="ignore", invalid="ignore"):
                 link = polyline & (count[live] > 0) & (np.abs(1.0 - stack[live, top_i, 2] / z) < settings.depth_tolerance)
-            if settings.has_thickness and prior:   # a step deeper than the slab is a gap, unless p's slope explains it
-                e = toward_eye(p, projection)
+            if settings.has_thickness:   # a step deeper than the slab is a gap, unless p's slope explains it
                 step = p - stack[live, top_i]
                 along = np.abs(np.sum(step * e, -1))
                 grazing = np.zeros(len(live), dtype=bool)
@@ -289,102 +314,16 @@ def _sweep_orientation(o, view_z, slopes, projection, settings, normals, records
                     across = np.sqrt(np.maximum(np.sum(step * step, -1) - along ** 2, 0.0))
                     grazing = (s2 > 0) & (along * c <= GRAZING_SLOPE * across * np.sqrt(s2))
                 link &= (along <= slab_thickness(p, projection, settings)) | grazing
-            return link
-
-        def extends(live, p, link):
-            """extends_piece: a linked p continues its line's newest straight piece."""
-            top_i = top[live]
             d1 = stack[live, top_i] - stack[live, (top_i - 1) % cap]
             d2 = p - stack[live, top_i]
             straight = (np.linalg.norm(np.cross(d1, d2), axis=-1)
                         <= STRAIGHT_SINE * np.linalg.norm(d1, axis=-1) * np.linalg.norm(d2, axis=-1))
-            return link & (count[live] > 1) & linked[live, top_i] & (np.sum(d1 * d2, -1) > 0) & straight
-
-        def upkeep(live, p, z, tx, ty):
-            """Stack mode keeps a polyline: a straight continuation moves the piece's end."""
-            link = links(live, p, z, tx, ty)
-            extend = extends(live, p, link)
-            top_i = top[live]
+            extend = link & (count[live] > 1) & linked[live, top_i] & (np.sum(d1 * d2, -1) > 0) & straight
             new_top = np.where(extend, top_i, (top_i + 1) % cap)
             top[live] = new_top
             stack[live, new_top] = p
             linked[live, new_top] = link
             count[live] = np.where(extend, count[live], np.minimum(count[live] + 1, cap))
-
-        def pops(live, p, e):
-            """The paper's pops; stack mode keeps the whole polyline."""
-            best_c, best_w, _ = occluder(stack[live, top[live]], p, e, settings)
-            while not polyline:
-                below = (top[live] - 1) % cap
-                b_c, b_w, _ = occluder(stack[live, below], p, e, settings)
-                pop = (count[live] > 1) & (b_c >= best_c) & (b_w >= best_w)
-                if not pop.any():
-                    break
-                top[live[pop]] = below[pop]
-                count[live[pop]] -= 1
-                best_c = np.where(pop, b_c, best_c)
-                best_w = np.where(pop, b_w, best_w)
-
-        def occluder_samples(live, step, phase):
-            """occluder_sample: the samples between two receivers, occluders only."""
-            z0, row, x, position = texel_z(live, step, phase)
-            keep = ~np.isnan(z0)
-            live, row, x, position = live[keep], row[keep], x[keep], position[keep]
-            z, cx, cy, tx, ty, p = line_point(x, row, position)
-            ok = ~np.isnan(z)
-            live, z, tx, ty, p = live[ok], z[ok], tx[ok], ty[ok], p[ok]
-            if live.size:
-                pops(live, p, toward_eye(p, projection))
-                upkeep(live, p, z, tx, ty)
-
-        for k in range(int(receivers.max())):
-            live = lines[k < receivers]
-            step = first[live] + period * k
-            z0, row, x, position = texel_z(live, step, 0)
-            sky = np.isnan(z0)
-            z, cx, cy, tx, ty, p = line_point(x, row, position)
-            if m > 1:
-                # The samples between this receiver and the last go with it where the surface bends
-                # there: not where it extends the straight piece and their texels lie on the plane
-                # of the two receivers' texels (a sky receiver takes those after it with it).
-                after = ~np.isnan(previous_z[live])
-                ok = after & ~sky & ~np.isnan(z)
-                bent = after.copy()
-                if ok.any():
-                    i = np.nonzero(ok)[0]
-                    straight = extends(live[i], p[i], links(live[i], p[i], z[i], tx[i], ty[i], prior=False))
-                    a0, a1 = _affine(previous_z[live[i]], projection), _affine(z0[i], projection)
-                    for j in range(1, m):
-                        zq = texel_z(live[i], step[i] - period + j * stride, j)[0]
-                        with np.errstate(invalid="ignore"):
-                            straight &= ~np.isnan(zq) & on_plane_between(a0, _affine(zq, projection), a1, j / m)
-                    bent[i] = ~straight
-                for j in range(1, m):
-                    occluder_samples(live[bent], step[bent] - period + j * stride, j)
-            previous_z[live] = z0
-            beyond = np.isnan(z) & ~sky     # past its texel's horizon: sky there; its record is neutral
-            if sign > 0 and beyond.any():
-                bx, by = tx[beyond] - g, ty[beyond] - g
-                inside = (bx >= 0) & (bx < out_w) & (by >= 0) & (by < out_h)
-                records[o.slot, by[inside], bx[inside]] = 0.0
-                records[o.slot, by[inside], bx[inside], 1] = 0.0 if settings.estimator == "cosine" else 1.0
-            ok = ~np.isnan(z)
-            live, tx, ty, z, cx, cy, p = (a[ok] for a in (live, tx, ty, z, cx, cy, p))
-            if live.size == 0:
-                continue
-            e = toward_eye(p, projection)
-            pops(live, p, e)
-            qx, qy = tx - g, ty - g
-            recv = (qx >= 0) & (qx < out_w) & (qy >= 0) & (qy < out_h)
-            if np.any(recv):
-                r = np.nonzero(recv)[0]
-                pr, er = p[r], e[r]
-                if normals is not None:
-                    pr = on_tangent_plane(tx[r], ty[r], cx[r], cy[r], pr, view_z, normals, projection)
-                    er = toward_eye(pr, projection)
-                _receive(r, live, tx, ty, cx, cy, pr, er, side, sign, o.slot, stack, linked, count,
-                         top, projection, settings, normals, records, (w_in, h_in), (qx, qy))
-            upkeep(live, p, z, tx, ty)
 
 
 def on_tangent_plane(tx, ty, cx, cy, p, view_z, normals, projection):
