@@ -337,100 +337,93 @@ void occluder_sample(Orientation o, int line, int step, int phase) {
 
 #if !SWEEP_STATE
 // A receiver against the stack as it stands: its record for this orientation and direction.
-// p: its line point, at view z `z` in input-texel position `centre`, on `texel` (view z
-// texel_z). best: the paper's top occluder at p (OCCLUDERS 0).
-void receive(Orientation o, int slot, int sign, vec2 side, ivec2 texel, float texel_z, vec2 centre, vec3 p,
-             Occluder best) {
-    vec3 line_point = p;
-#if ESTIMATOR == 0 && OCCLUDERS == 0
-    vec3 e = toward_eye(p);
-#endif
-    {
+// line_point: its point on the line, at input-texel position `centre`, on `texel` (view z
+// texel_z). best: the paper's top occluder there (OCCLUDERS 0).
+void receive(Orientation o, int slot, int sign, vec2 side, ivec2 texel, float texel_z, vec2 centre,
+             vec3 line_point, Occluder best) {
 #if ESTIMATOR != 0
-        vec3 n = receiver_normal(texel);
-        vec3 p = on_tangent_plane(texel, texel_z, n, centre, line_point);
+    vec3 n = receiver_normal(texel);
+    vec3 p = on_tangent_plane(texel, texel_z, n, centre, line_point);
+#else
+    vec3 p = line_point;
 #endif
+    vec3 e = toward_eye(p);
 #if ESTIMATOR != 0 || OCCLUDERS == 1
-        vec3 e = toward_eye(p);
-        Occluder best = Occluder(-1.0, 0.0, 0.0);
-        if (count > 0) best = occluder(newest.xyz, p, e);
+    best = count > 0 ? occluder(newest.xyz, p, e) : Occluder(-1.0, 0.0, 0.0);   // at the receiver's point
+    vec3 w = slice_side(centre, p, e, side);
 #endif
-#if ESTIMATOR != 0 || OCCLUDERS == 1
-        vec3 w = slice_side(centre, p, e, side);
-#endif
-        bool hidden = false;
+    bool hidden = false;
 #if ESTIMATOR == 0
-        float np_len = 1.0, tangent = FIXED_TANGENT;
+    float np_len = 1.0, tangent = FIXED_TANGENT;
 #else
-        vec2 ab = slice_normal(n, e, w, hidden);
-        float np_len = length(ab);
-        float tangent = -ab.y / np_len;
+    vec2 ab = slice_normal(n, e, w, hidden);
+    float np_len = length(ab);
+    float tangent = -ab.y / np_len;
 #endif
-        // The projected normal lies at the tangent's angle minus 90 degrees.
-        vec2 cg = vec2(sqrt(max(0.0, 1.0 - tangent * tangent)), -tangent);
-        float horizon = tangent;       // cosine of the highest direction blocked so far
-        float occlusion = 0.0;
+    // The projected normal lies at the tangent's angle minus 90 degrees.
+    vec2 cg = vec2(sqrt(max(0.0, 1.0 - tangent * tangent)), -tangent);
+    float horizon = tangent;       // cosine of the highest direction blocked so far
+    float occlusion = 0.0;
 #if BENT_NORMALS
-        vec2 moments = vec2(0.0);       // of the occluded directions, along e and w
+    vec2 moments = vec2(0.0);       // of the occluded directions, along e and w
 #endif
 #if OCCLUDERS == 1
-        int walk = hidden ? 0 : count;
+    int walk = hidden ? 0 : count;
 #else
-        int walk = hidden ? 0 : min(count, 1);
+    int walk = hidden ? 0 : min(count, 1);
 #endif
-        int entry = top;
-        Occluder occ = best;
-        vec4 vertex = newest;       // then one private-array read per step: they are costly
-        bool linked = vertex.w > 0.5;   // the piece from this vertex to the one below
-        vec2 at = vec2(0.0), newer = vec2(0.0);   // slice coordinates: this vertex, the one above
-        COUNT(WORK_RECEIVERS);
-        for (int i = 0; i < walk; ++i) {
-            COUNT(WORK_VERTICES_WALKED);
-            bool piece = i > 0 && linked;
-            if (i > 0) {
-                entry = (entry + STACK_CAPACITY - 1) % STACK_CAPACITY;
-                vertex = stack[entry];
-                linked = vertex.w > 0.5;
-                occ = occluder(vertex.xyz, p, e);
-            }
-#if OCCLUDERS == 1
-            newer = at;
-            at = vec2(dot(vertex.xyz - p, w), occ.elevation * occ.dist);
-#endif
-            if (occ.dist == 0.0 || !(occ.elevation > horizon)) continue;
-            COUNT(WORK_VERTICES_RISING);
-#if OCCLUDERS == 1
-            if (piece) {
-                occlusion += piece_occlusion(newer, at, horizon, occ.elevation, cg);
-#if BENT_NORMALS
-                moments += piece_moments(newer, at, horizon, occ.elevation, cg);
-#endif
-            } else
-#endif
-            {
-                occlusion += falloff(occ.dist) * (measure_to(occ.elevation, cg) - measure_to(horizon, cg));
-#if BENT_NORMALS
-                moments += falloff(occ.dist) * (moments_to(occ.elevation, cg) - moments_to(horizon, cg));
-#endif
-            }
-            horizon = occ.elevation;
+    int entry = top;
+    Occluder occ = best;
+    vec4 vertex = newest;       // then one private-array read per step: they are costly
+    bool linked = vertex.w > 0.5;   // the piece from this vertex to the one below
+    vec2 at = vec2(0.0), newer = vec2(0.0);   // slice coordinates: this vertex, the one above
+    COUNT(WORK_RECEIVERS);
+    for (int i = 0; i < walk; ++i) {
+        COUNT(WORK_VERTICES_WALKED);
+        bool piece = i > 0 && linked;
+        if (i > 0) {
+            entry = (entry + STACK_CAPACITY - 1) % STACK_CAPACITY;
+            vertex = stack[entry];
+            linked = vertex.w > 0.5;
+            occ = occluder(vertex.xyz, p, e);
         }
-        int idx = record_index(slot, texel);
-#if BENT_NORMALS
-        // The backward side is exactly -w of the forward one (view_position is affine in
-        // the texel centre at a fixed z): its w moment enters with the sweep's sign.
-        vec2 open_moments = moments_to(1.0, cg) - moments_to(tangent, cg) - moments;
-        Record record = np_len * vec4(occlusion, measure_to(1.0, cg) - measure_to(tangent, cg),
-                                      open_moments.x, float(sign) * open_moments.y);
-        records[idx] = sign > 0 ? record : records[idx] + record;
-#elif ESTIMATOR == 2
-        vec2 record = np_len * vec2(occlusion, measure_to(1.0, cg) - measure_to(tangent, cg));
-        records[idx] = sign > 0 ? record : records[idx] + record;   // both sides add up
-#else
-        float value = tangent + occlusion;                     // the paper's per-side value
-        records[idx] = sign > 0 ? value : clamp(records[idx] + value, 0.0, 2.0) * 0.5;
+#if OCCLUDERS == 1
+        newer = at;
+        at = vec2(dot(vertex.xyz - p, w), occ.elevation * occ.dist);
 #endif
+        if (occ.dist == 0.0 || !(occ.elevation > horizon)) continue;
+        COUNT(WORK_VERTICES_RISING);
+#if OCCLUDERS == 1
+        if (piece) {
+            occlusion += piece_occlusion(newer, at, horizon, occ.elevation, cg);
+#if BENT_NORMALS
+            moments += piece_moments(newer, at, horizon, occ.elevation, cg);
+#endif
+        } else
+#endif
+        {
+            occlusion += falloff(occ.dist) * (measure_to(occ.elevation, cg) - measure_to(horizon, cg));
+#if BENT_NORMALS
+            moments += falloff(occ.dist) * (moments_to(occ.elevation, cg) - moments_to(horizon, cg));
+#endif
+        }
+        horizon = occ.elevation;
     }
+    int idx = record_index(slot, texel);
+#if BENT_NORMALS
+    // The backward side is exactly -w of the forward one (view_position is affine in
+    // the texel centre at a fixed z): its w moment enters with the sweep's sign.
+    vec2 open_moments = moments_to(1.0, cg) - moments_to(tangent, cg) - moments;
+    Record record = np_len * vec4(occlusion, measure_to(1.0, cg) - measure_to(tangent, cg),
+                                  open_moments.x, float(sign) * open_moments.y);
+    records[idx] = sign > 0 ? record : records[idx] + record;
+#elif ESTIMATOR == 2
+    vec2 record = np_len * vec2(occlusion, measure_to(1.0, cg) - measure_to(tangent, cg));
+    records[idx] = sign > 0 ? record : records[idx] + record;   // both sides add up
+#else
+    float value = tangent + occlusion;                     // the paper's per-side value
+    records[idx] = sign > 0 ? value : clamp(records[idx] + value, 0.0, 2.0) * 0.5;
+#endif
 }
 #endif
 
