@@ -16,8 +16,7 @@ void walk(Orientation o, int orientation, int line, ivec2 ks, int sign) {
         if (is_sky(texel_z) || !in_output(texel)) continue;
         vec2 centre;
         int axis = o.layout_.x;
-        float z = line_sample(axis, axis == 0 ? texel.x : texel.y, line_position(o, line, INTERLEAVE * u),
-                              axis == 0 ? texel.y : texel.x, texel_z, centre);
+        float z = line_sample(axis, texel, line_position(o, line, INTERLEAVE * u), texel_z, centre);
         float value = view_position(centre, z).x;
         int idx = record_index(o.cell.w, texel);
         records[idx] = sign > 0 ? value : records[idx] + value;

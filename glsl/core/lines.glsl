@@ -183,16 +183,16 @@ float slope_toward(ivec2 texel, ivec2 dir, float z, float a) {
     return in2_ok && continues_plane(a_in2, a_in, a) ? a - a_in : 0.0;
 }
 
-// The line's point at input major coordinate x and 16.16 minor `position` (line_position),
-// on the surface of input texel `row` at that major coordinate (not sky; |position - row| < 1
-// texel): exactly on the line, so that the points of one line are coplanar with the eye, as
-// the slice geometry assumes, its depth following `row`'s surface (slope_toward) to there;
+// The line's point at 16.16 minor `position` (line_position) and the major coordinate of
+// input `texel`, on that texel's surface (not sky; |position - its minor index| < 1 texel;
+// `axis`: the line's major axis): exactly on the line, so that the points of one line are coplanar with the eye, as
+// the slice geometry assumes, its depth following the texel's surface (slope_toward) to there;
 // SKY_Z past a receding plane's horizon. Returns its view z and its position in input-texel
 // coordinates in `centre`. `z`: the texel's own view z (fetch_z), which the caller has read.
-float line_sample(int axis, int x, int position, int row, float z, out vec2 centre) {
+float line_sample(int axis, ivec2 texel, int position, float z, out vec2 centre) {
+    int x = axis == 0 ? texel.x : texel.y, row = axis == 0 ? texel.y : texel.x;
     float minor = float(position - FIX_ONE / 2) / float(FIX_ONE);    // texel-index coordinate
     centre = (axis == 0 ? vec2(float(x), minor) : vec2(minor, float(x))) + 0.5;
-    ivec2 texel = axis == 0 ? ivec2(x, row) : ivec2(row, x);
     float offset = minor - float(row);
     if (offset == 0.0) return z;
     float a = affine_depth(z);

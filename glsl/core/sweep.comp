@@ -326,7 +326,7 @@ void occluder_sample(Orientation o, int line, int step, int phase) {
     COUNT(WORK_SAMPLES);
     vec2 centre;
     int axis = o.layout_.x;
-    float line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x, z, centre);
+    float line_z = line_sample(axis, texel, position, z, centre);
     if (is_sky(line_z)) return;
     vec3 p = view_position(centre, line_z);
 #if OCCLUDERS == 0
@@ -339,8 +339,8 @@ void occluder_sample(Orientation o, int line, int step, int phase) {
 // A receiver against the stack as it stands: its record for this orientation and direction.
 // line_point: its point on the line, at input-texel position `centre`, on `texel` (view z
 // texel_z). best: the paper's top occluder there (OCCLUDERS 0).
-void receive(Orientation o, int slot, int sign, vec2 side, ivec2 texel, float texel_z, vec2 centre,
-             vec3 line_point, Occluder best) {
+void receive(int slot, int sign, vec2 side, ivec2 texel, float texel_z, vec2 centre, vec3 line_point,
+             Occluder best) {
 #if ESTIMATOR != 0
     vec3 n = receiver_normal(texel);
     vec3 p = on_tangent_plane(texel, texel_z, n, centre, line_point);
@@ -467,8 +467,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #endif
         COUNT(WORK_SAMPLES);
         vec2 centre;
-        float line_z = line_sample(axis, axis == 0 ? texel.x : texel.y, position, axis == 0 ? texel.y : texel.x, z,
-                                   centre);
+        float line_z = line_sample(axis, texel, position, z, centre);
         if (is_sky(line_z)) {
             // The line passes beyond its texel's horizon: it sees sky there. A receiver's record
             // says nothing (zero weight in the gather: V = 1 where no orientation says more).
@@ -484,7 +483,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
         best = pop_dominated(p, toward_eye(p));
 #endif
 #if !SWEEP_STATE
-        if (in_output(texel) && in_records(texel)) receive(o, slot, sign, side, texel, z, centre, p, best);
+        if (in_output(texel) && in_records(texel)) receive(slot, sign, side, texel, z, centre, p, best);
 #endif
         add_to_stack(p, links_to_newest(p, line_z, texel));
     }
