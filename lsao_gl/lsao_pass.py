@@ -11,6 +11,7 @@ import numpy as np
 
 from . import layout, segments
 from .compute_pass import ComputePass
+from .reduced import ReducedResolution
 from .constants import (IMAGE_UNITS, MERGE_KERNELS, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS, WORK_COUNTERS,
                         glsl_float_array)
 from .settings import ESTIMATORS, THICKNESS_MODES, Settings, make_settings
@@ -42,6 +43,7 @@ GPU_ROLES = {
     "multi_bounce": ("layout", "variant"),   # the lighting stage and its output
     "specular_occlusion": ("layout", "variant"),
     "strength": ("block",),                  # applied by the last stage, which runs when != 1
+    "resolution": ("layout",),               # a pass of the reduced size and the stages around it
 }
 
 # Where the receiver normals come from (the sweep's NORMALS switch).
@@ -179,6 +181,17 @@ class LSAOPass(ComputePass):
 
     def _build(self) -> None:
         s = self.settings
+        self.bent_normals = self.multi_bounce = self.specular_occlusion = None
+        if s.multi_bounce:
+            self.multi_bounce = self._output_texture(4)
+        self._normals_from_depth = self._counters = None      # allocated on the first run that needs them
+        self.reduced = None
+        """At a ``resolution`` below 1: the pass of the reduced size and the stages around it
+        (:class:`lsao_gl.reduced.ReducedResolution`); its line layout is that pass's."""
+        if s.resolution != 1.0:
+            self.reduced = ReducedResolution(self)
+            self._objects.append(self.reduced)
+            return
         w, h = self.size
         # (occlusion, measure) or obscurance alone; with bent normals also two moments
         width = 16 if s.computes_bent_normals else 8 if s.estimator == "cosine" else 4
@@ -194,17 +207,13 @@ class LSAOPass(ComputePass):
             if s.computes_bent_normals:   # each pixel's own set's bent normal, merged like V
                 self._unmerged_bent = self.ctx.buffer(reserve=16 * w * h)
                 self._objects.append(self._unmerged_bent)
-        self.bent_normals = self.multi_bounce = self.specular_occlusion = None
         if s.computes_bent_normals:
             self.bent_normals = self._output_texture(4)
-        if s.multi_bounce:
-            self.multi_bounce = self._output_texture(4)
         if s.specular_occlusion:
             self.specular_occlusion = self._output_texture(1)
         self._orient_buffer = self._segment_table = self._lines_block = self._checkpoints = None
         self._rotation = None
         self._set_rotation(0.0)
-        self._normals_from_depth = self._counters = None      # allocated on the first run that needs them
 
     def _replace(self, name: str, new) -> None:
         old = getattr(self, name)
@@ -218,6 +227,9 @@ class LSAOPass(ComputePass):
     def _set_rotation(self, rotation: float) -> None:
         """Lay the lines and their segments out for direction sets turned by ``rotation``
         (see frame_rotation)."""
+        if self.reduced is not None:
+            self.reduced.inner._set_rotation(rotation)
+            return
         if rotation == self._rotation:
             return
         s = self.settings
@@ -258,6 +270,12 @@ class LSAOPass(ComputePass):
         return dict(shader_variant(s), RECONSTRUCT=int(s.interleave > 1),
                     UNIT_SPACING=int(s.line_spacing == 1 and s.sample_spacing == 1))
 
+    def allocated_bytes(self) -> dict:
+        sizes = super().allocated_bytes()
+        if self.reduced is not None:
+            sizes.update(self.reduced.allocated_bytes())
+        return sizes
+
     def _output_texture(self, components: int) -> moderngl.Texture:
         texture = self.ctx.texture(self.size, components, dtype="f2")
         texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
@@ -272,6 +290,8 @@ class LSAOPass(ComputePass):
         self.guard_band = new.guard_band
         if any("layout" in GPU_ROLES[k] for k in changed):
             self._reallocate()
+        elif self.reduced is not None:
+            self.reduced.update(new)
         elif any("block" in GPU_ROLES[k] for k in changed):   # the Lines block holds some of them
             self._lines_block.write(self._lines_bytes(new, self.record_bands[0]))
 
@@ -322,6 +342,10 @@ class LSAOPass(ComputePass):
         if self._checkpoints is not None:
             self._checkpoints.bind_to_storage_buffer(STORAGE_BINDINGS["CHECKPOINTS"])
 
+    def frame_values(self, projection) -> dict:
+        self._frame_projection = projection     # the reduced pass's frame is derived from it
+        return super().frame_values(projection)
+
     def _compute(self, normals) -> None:
         s = self.settings
         source = self._normal_source(normals)
@@ -334,6 +358,18 @@ class LSAOPass(ComputePass):
             iw, ih = self.input_size
             self._stage("normals", from_depth, ((iw + 7) // 8, (ih + 7) // 8))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+        if self.reduced is not None:
+            self.reduced.compute(source, normals, self._frame_projection)
+        else:
+            self._visibility(source, normals)
+        if s.multi_bounce or s.specular_occlusion or s.strength != 1.0:
+            self.ctx.memory_barrier(moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
+            self._lighting(source, normals)
+
+    def _visibility(self, source: int, normals) -> None:
+        """The sweep, the gather and (with interleaved sets) the reconstruction into
+        :attr:`visibility` (and :attr:`bent_normals`); normals from depth are bound."""
+        s = self.settings
         variant = sweep_variant(s, source, self.segments)
         if self.count_work:
             if self._counters is None:
@@ -384,9 +420,6 @@ class LSAOPass(ComputePass):
             if self.bent_normals is not None:
                 self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)
             self._stage("reconstruct", reconstruct, self._tile_groups())
-        if s.multi_bounce or s.specular_occlusion or s.strength != 1.0:
-            self.ctx.memory_barrier(moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
-            self._lighting(source, normals)
 
     def _lighting(self, source: int, normals) -> None:
         s = self.settings
@@ -421,6 +454,8 @@ class LSAOPass(ComputePass):
         """Benchmark aid: what the sweep did in the last run with :attr:`count_work` set, per
         stage (``"sweep"``, and ``"sweep_state"`` when segmented): {name: count} for the names of
         :data:`lsao_gl.constants.WORK_COUNTERS`, summed over every line and direction."""
+        if self.reduced is not None:
+            return self.reduced.inner.work_counts()
         if self._counters is None:
             raise RuntimeError("work_counts needs a run with count_work = True")
         counts = np.frombuffer(self._counters.read(), np.uint32).astype(np.int64).reshape(2, len(WORK_COUNTERS))
@@ -431,6 +466,8 @@ class LSAOPass(ComputePass):
         """Benchmark aid: the stack depth stored at every segment boundary by the last run
         (int, one per (direction, segment) that starts from a stored stack), or None when
         the sweep is not segmented."""
+        if self.reduced is not None:
+            return self.reduced.inner.checkpoint_depths()
         if self._checkpoints is None:
             return None
         n, cap = self.segments.count, self.settings.stack_capacity

@@ -117,6 +117,18 @@ class Projection:
         y = (ndc_y * w - m[1, 2] * z - m[1, 3]) / m[1, 1]
         return np.stack([x, y, z], axis=-1)
 
+    def reframed(self, kx: float, ky: float) -> "Projection":
+        """The same frustum over an image whose NDC square spans ``kx`` x ``ky`` times this one's
+        (its left and bottom edges kept): ndc' = (ndc + 1) / k - 1. The reduced-resolution pass's
+        input, whose texels of n input texels each may reach past the input's far edges."""
+        other = Projection.__new__(Projection)
+        other.__dict__.update(self.__dict__)
+        m = self.matrix.copy()
+        for row, k in ((0, kx), (1, ky)):
+            m[row] = m[row] / k + (1.0 / k - 1.0) * m[3]
+        other.matrix = m
+        return other
+
 
 def with_guard_band(matrix, size, guard_band: int) -> np.ndarray:
     """The projection of a target ``guard_band`` texels larger on each side than ``size``

@@ -12,6 +12,7 @@ THICKNESS_MODES = ("absolute", "relative")
 MAX_DIRECTIONS = 64
 WHOLE_LINES = 8192    # a segment_length no line exceeds (the size limit): one invocation per line
 INTERLEAVES = (1, 2, 4)
+RESOLUTIONS = (1.0, 0.5)
 MAX_STRENGTH = 8.0
 # The fields that take one of a few names (the CLI and the viewer offer these).
 SETTING_CHOICES = {"falloff": FALLOFFS, "estimator": ESTIMATORS, "occluders": OCCLUDER_MODES,
@@ -90,6 +91,11 @@ class Settings:
         surfaces stay 1. Applied once, after V is final, so bent normals' w, multi-bounce and
         specular occlusion all use the same V^p. 1 (default): V as computed, bit for bit (the
         stage that applies it does not run). (0, 8].
+    resolution: the fraction of the output resolution per axis at which the sweep, the gather
+        and the reconstruction run: 1 (full) or 0.5 (half: a quarter of their work). At 0.5 each
+        2 x 2 block of input texels keeps its nearest surface, and an edge-aware upsample brings
+        V back to the output size (lsao_gl.reduced). The guard band stays in output texels.
+        Bent normals and specular occlusion need 1.
     """
 
     directions: int = 8
@@ -111,6 +117,7 @@ class Settings:
     multi_bounce: bool = False
     specular_occlusion: bool = False
     strength: float = 1.0
+    resolution: float = 1.0
 
     def __post_init__(self) -> None:
         _check_int("directions", self.directions, 2, MAX_DIRECTIONS)
@@ -140,6 +147,11 @@ class Settings:
         for name in ("dense_occluders", "bent_normals", "multi_bounce", "specular_occlusion"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        if isinstance(self.resolution, bool) or self.resolution not in RESOLUTIONS:
+            raise ValueError(f"resolution must be one of {RESOLUTIONS}, got {self.resolution!r}")
+        if self.computes_bent_normals and self.resolution != 1.0:
+            raise ValueError("bent_normals and specular_occlusion need resolution=1.0 (the upsample carries V only), "
+                             f"got resolution={self.resolution}")
         if self.computes_bent_normals and self.estimator != "cosine":
             raise ValueError("bent_normals and specular_occlusion need estimator='cosine' (the cosine-weighted "
                              f"slice integral), got {self.estimator!r}")
@@ -159,6 +171,11 @@ class Settings:
         """Samples each line walks per receiver: the input texels between two receivers of a
         set with ``dense_occluders``, else the receiver alone."""
         return self.interleave if self.dense_occluders else 1
+
+    @property
+    def reduction(self) -> int:
+        """Input texels per axis of one reduced-resolution texel (1 / resolution)."""
+        return round(1.0 / self.resolution)
 
     @property
     def orientation_count(self) -> int:

@@ -1,0 +1,99 @@
+// Reduced resolution, out: each output pixel takes V from the 2 x 2 reduced texels around it,
+// bilinear weights times surface agreement, so that V crosses neither a depth discontinuity nor
+// a crease: a tap counts only where the pixel lies on the tap's tangent plane (within
+// MERGE_PLANE_TOLERANCE of the pixel's view distance) and faces the same way (the
+// reconstruction's normal ramp); without normals, where its depth agrees within the same
+// tolerance.
+//
+// NORMALS    0 none, 1 the app's normal texture, 2 the buffer of normals from depth
+#version 430
+layout(local_size_x = 64) in;   // one 8x8 tile per workgroup
+#include "core/view.glsl"
+
+#if NORMALS == 1
+layout(binding = UNIT_INPUT) uniform sampler2D u_normals;
+uniform int u_normals_unorm;   // 1: stored as n * 0.5 + 0.5
+#elif NORMALS == 2
+layout(std430, binding = BINDING_NORMALS) readonly buffer Normals { vec4 normals[]; };
+#endif
+// Each reduced texel's tangent plane (n, -n.q) (downsample.comp); sky: no point near.
+layout(std430, binding = BINDING_LOW_PLANES) readonly buffer LowPlanes { vec4 low_planes[]; };
+layout(r32f, binding = IMAGE_AUX) uniform readonly image2D u_low_visibility;
+layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
+uniform ivec2 u_low_input_size;
+uniform ivec2 u_low_output_size;
+uniform int u_low_guard;
+
+vec3 unit_normal(ivec2 texel) {
+#if NORMALS == 1
+    vec3 n = texelFetch(u_normals, texel, 0).xyz;
+    n = u_normals_unorm == 1 ? n * 2.0 - 1.0 : n;
+    float len = length(n);
+    return len > 0.0 ? n / len : vec3(0.0);
+#elif NORMALS == 2
+    return normals[texel.y * u_input_size.x + texel.x].xyz;
+#else
+    return vec3(0.0);
+#endif
+}
+
+// How far reduced texel `low` (inside the reduced output) is from the pixel's surface (p, n):
+// (p's distance from the texel's tangent plane in units of `tolerance`, 1 - the cosine between
+// their normals). Without normals the planes are z = const: the depth difference.
+vec2 mismatch(ivec2 low, vec3 p, vec3 n, float tolerance) {
+    vec4 plane = low_planes[low.y * u_low_input_size.x + low.x];
+#if NORMALS
+    return vec2(abs(dot(plane.xyz, p) + plane.w) / tolerance, 1.0 - dot(plane.xyz, n));
+#else
+    return vec2(abs(p.z + plane.w) / tolerance, 0.0);
+#endif
+}
+
+// 1 on the pixel's surface, falling to 0 off it (the reconstruction's plane and normal ramps).
+float agreement(vec2 m) {
+    return max(0.0, 1.0 - m.x) * smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, 1.0 - m.y);
+}
+
+const float FALLBACK = 1.0e-6;
+
+float low_visibility(ivec2 low) { return imageLoad(u_low_visibility, low - u_low_guard).r; }
+
+void main() {
+    int tiles_x = (u_output_size.x + 7) / 8;
+    int tile = scrambled_group();
+    if (tile < 0) return;
+    ivec2 pixel = ivec2(tile % tiles_x, tile / tiles_x) * 8
+                + ivec2(gl_LocalInvocationID.x % 8u, gl_LocalInvocationID.x / 8u);
+    if (any(greaterThanEqual(pixel, u_output_size))) return;
+    ivec2 texel = pixel + u_guard;
+    float z = fetch_z(texel);
+    if (is_sky(z)) {
+        imageStore(u_visibility, pixel, vec4(1.0));
+        return;
+    }
+    vec3 p = view_position_at(texel, z);
+    vec3 n = unit_normal(texel);
+    float tolerance = MERGE_PLANE_TOLERANCE * length(p);
+    // the pixel's centre in reduced texel coordinates (centres at integers)
+    vec2 c = (vec2(texel) + 0.5) / float(REDUCTION) - 0.5;
+    ivec2 base = ivec2(floor(c));
+    vec2 f = c - vec2(base);
+    // taps past the reduced output repeat its edge (sky taps weigh 0 through their plane)
+    ivec2 lo = ivec2(u_low_guard), hi = lo + u_low_output_size - 1;
+    // A pixel that none of the four agree with (the far side of a silhouette whose blocks kept
+    // the near surface, a face narrower than a block) takes the least mismatched of them: the
+    // FALLBACK term, far below any agreeing tap's weight, decides only then.
+    float sum = 0.0, weight = 0.0;
+    for (int dy = 0; dy < 2; ++dy) {
+        for (int dx = 0; dx < 2; ++dx) {
+            ivec2 low = clamp(base + ivec2(dx, dy), lo, hi);
+            vec2 m = mismatch(low, p, n, tolerance);
+            float fallback = FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI));
+            float w = (dx == 1 ? f.x : 1.0 - f.x) * (dy == 1 ? f.y : 1.0 - f.y) * (agreement(m) + fallback);
+            sum += w * low_visibility(low);
+            weight += w;
+        }
+    }
+    float v = weight > 0.0 ? sum / weight : 1.0;     // 0: every tap sky, or past the fallback's range
+    imageStore(u_visibility, pixel, vec4(v));
+}

@@ -1,0 +1,130 @@
+"""The reduced-resolution path (``Settings.resolution`` < 1): depth in at the output resolution,
+the sweep, the gather and the reconstruction at 1 / n of it per axis, V out at the output size.
+
+Stages around a pass of the reduced size (the same pass class, its own line layout):
+
+- ``downsample`` (glsl/core/downsample.comp): each n x n block of the input's view z becomes
+  one texel of the reduced pass's input, in a checkerboard the block's nearest and its farthest
+  surface, with that texel's normal (the app's, or those reconstructed from the full-resolution
+  depth), at the block's centre on that texel's tangent plane;
+- the reduced pass's own stages (its sweep, gather and reconstruction), on a projection whose
+  NDC covers its texels (:meth:`lsao_gl.projection.Projection.reframed`);
+- ``upsample`` (glsl/core/upsample.comp): each output pixel takes the reduced V of the taps
+  on its own surface (its tangent plane and normal), so nothing leaks across a silhouette or
+  a crease.
+
+The guard band stays a count of output texels: the reduced pass gets ``guard_band // n`` of
+its own. Its output covers every reduced texel that holds an output pixel.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import moderngl
+
+from .constants import IMAGE_UNITS, STORAGE_BINDINGS, UNIFORM_BLOCKS
+from .settings import Settings
+from .uniform_block import FRAME
+
+
+def reduced_settings(settings: Settings, guard_band: int) -> Settings:
+    """The settings of the pass at the reduced size: what the upsample and the stages after it
+    (strength, multi-bounce) do is left to the full-resolution pass."""
+    return settings.replace(resolution=1.0, guard_band=guard_band, strength=1.0, multi_bounce=False)
+
+
+def reduced_layout(size, guard_band: int, n: int) -> tuple:
+    """(output size, guard band) of the reduced pass for an output of ``size`` with ``guard_band``:
+    reduced texel i holds input texels [n i, n i + n), and the output starts at input texel g."""
+    g = guard_band // n
+    return tuple(math.ceil((guard_band + v) / n) - g for v in size), g
+
+
+class ReducedResolution:
+    """The reduced pass of an :class:`~lsao_gl.LSAOPass` and the stages around it. ``outer``:
+    the full-resolution pass (its input size, view z, normals, frame and output)."""
+
+    def __init__(self, outer) -> None:
+        s = outer.settings
+        self.outer = outer
+        self.n = s.reduction
+        size, guard = reduced_layout(outer.size, outer.guard_band, self.n)
+        # the same class (and so the same stage variants) at the reduced size; shaders shared
+        self.inner = type(outer)(outer.ctx, size, settings=reduced_settings(s, guard), shaders=outer.shaders)
+        iw, ih = outer.input_size
+        lw, lh = self.inner.input_size
+        self.ndc_scale = (self.n * lw / iw, self.n * lh / ih)
+        """How much wider and taller the reduced input's NDC square is (it may reach past the input)."""
+        self._low_normals = None
+        if s.estimator != "paper":
+            self._low_normals = outer.ctx.buffer(reserve=16 * lw * lh)
+        self._low_planes = outer.ctx.buffer(reserve=16 * lw * lh)
+
+    def release(self) -> None:
+        self.inner.release()
+        for name in ("_low_normals", "_low_planes"):
+            if getattr(self, name) is not None:
+                getattr(self, name).release()
+                setattr(self, name, None)
+
+    def update(self, settings: Settings) -> None:
+        """Follow a change of the outer pass's settings that keeps its layout (radius, ...)."""
+        new = reduced_settings(settings, self.inner.guard_band)
+        changes = {f.name: getattr(new, f.name) for f in dataclasses.fields(new)
+                   if getattr(new, f.name) != getattr(self.inner.settings, f.name)}
+        if changes:
+            self.inner.update(**changes)
+
+    def allocated_bytes(self) -> dict:
+        sizes = {f"reduced {k}": v for k, v in self.inner.allocated_bytes().items()}
+        if self._low_normals is not None:
+            sizes["reduced normals"] = self._low_normals.size
+        sizes["reduced planes"] = self._low_planes.size
+        return sizes
+
+    def compute(self, source: int, normals, projection) -> None:
+        """Downsample, the reduced pass's stages, upsample into ``outer.visibility``. ``source``:
+        the outer pass's normal source (0 none, 1 the app's texture ``normals``, 2 its buffer of
+        normals from depth, bound); its view z and Frame block are bound."""
+        outer, inner, ctx = self.outer, self.inner, self.outer.ctx
+        shaders = outer.shaders
+        normal_switch = dict(REDUCTION=self.n, NORMALS=source)
+        inner._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_Z"])
+        self._low_planes.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_PLANES"])
+        if self._low_normals is not None:
+            self._low_normals.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_NORMALS"])
+        down = shaders.compute("core/downsample.comp", **normal_switch)
+        if source == 1:
+            outer._bind_normals(down, normals)
+        down["u_low_input_size"].value = inner.input_size
+        lw, lh = inner.input_size
+        outer._stage("downsample", down, ((lw + 7) // 8, (lh + 7) // 8))
+        ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+
+        inner.profile, inner.count_work = outer.profile, outer.count_work
+        inner.timings, inner.dispatches = {}, {}
+        inner._frame_block.write(FRAME.pack(inner.frame_values(projection.reframed(*self.ndc_scale))))
+        inner._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
+        inner._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
+        if self._low_normals is not None:
+            self._low_normals.bind_to_storage_buffer(STORAGE_BINDINGS["NORMALS"])
+        inner._visibility(2 if source else 0, None)
+        for table, values in ((outer.timings, inner.timings), (outer.dispatches, inner.dispatches)):
+            for name, value in values.items():
+                table[name] = table.get(name, 0) + value
+
+        outer._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
+        outer._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
+        self._low_planes.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_PLANES"])
+        up = shaders.compute("core/upsample.comp", **normal_switch)
+        if source == 1:
+            outer._bind_normals(up, normals)
+        elif source == 2:
+            outer._normals_from_depth.bind_to_storage_buffer(STORAGE_BINDINGS["NORMALS"])
+        ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
+        inner.visibility.bind_to_image(IMAGE_UNITS["AUX"], read=True, write=False)
+        outer._bind_output()
+        outer._set(up, {"u_low_input_size": inner.input_size, "u_low_output_size": inner.size,
+                        "u_low_guard": inner.guard_band})
+        outer._stage("upsample", up, outer._tile_groups())
