@@ -59,7 +59,7 @@ class ReducedResolution:
         self._low_normals = None
         if s.estimator != "paper":
             self._low_normals = outer.ctx.buffer(reserve=16 * lw * lh)
-        self._low_planes = outer.ctx.buffer(reserve=16 * lw * lh)
+        self._low_planes = outer.ctx.texture((lw, lh), 4, dtype="f4")
 
     def release(self) -> None:
         self.inner.release()
@@ -80,7 +80,7 @@ class ReducedResolution:
         sizes = {f"reduced {k}": v for k, v in self.inner.allocated_bytes().items()}
         if self._low_normals is not None:
             sizes["reduced normals"] = self._low_normals.size
-        sizes["reduced planes"] = self._low_planes.size
+        sizes["reduced planes"] = 16 * self._low_planes.width * self._low_planes.height
         return sizes
 
     def compute(self, source: int, normals, projection) -> None:
@@ -91,7 +91,7 @@ class ReducedResolution:
         shaders = outer.shaders
         normal_switch = dict(REDUCTION=self.n, NORMALS=source)
         inner._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_Z"])
-        self._low_planes.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_PLANES"])
+        self._low_planes.bind_to_image(IMAGE_UNITS["AUX2"], read=False, write=True)
         if self._low_normals is not None:
             self._low_normals.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_NORMALS"])
         down = shaders.compute("core/downsample.comp", **normal_switch)
@@ -116,7 +116,7 @@ class ReducedResolution:
 
         outer._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
         outer._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
-        self._low_planes.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_PLANES"])
+        self._low_planes.bind_to_image(IMAGE_UNITS["AUX2"], read=True, write=False)
         up = shaders.compute("core/upsample.comp", **normal_switch)
         if source == 1:
             outer._bind_normals(up, normals)
@@ -125,6 +125,6 @@ class ReducedResolution:
         ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
         inner.visibility.bind_to_image(IMAGE_UNITS["AUX"], read=True, write=False)
         outer._bind_output()
-        outer._set(up, {"u_low_input_size": inner.input_size, "u_low_output_size": inner.size,
+        outer._set(up, {"u_low_output_size": inner.size,
                         "u_low_guard": inner.guard_band})
         outer._stage("upsample", up, outer._tile_groups())

@@ -18,10 +18,6 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/view.glsl"
 
-// Depth across a block is averaged in the quantity affine in screen space across a plane.
-float affine_depth(float z) { return u_proj_w.x == 0.0 ? z : 1.0 / z; }
-float from_affine(float a) { return u_proj_w.x == 0.0 ? a : 1.0 / a; }
-
 #if NORMALS == 1
 layout(binding = UNIT_INPUT) uniform sampler2D u_normals;
 uniform int u_normals_unorm;   // 1: stored as n * 0.5 + 0.5
@@ -34,93 +30,72 @@ layout(std430, binding = BINDING_LOW_NORMALS) writeonly buffer LowNormals { vec4
 #endif
 // Per reduced texel, its tangent plane (n, -n.q) for the upsample's tests: one load there.
 // Without normals the plane z = q.z; sky a plane no point lies near.
-layout(std430, binding = BINDING_LOW_PLANES) writeonly buffer LowPlanes { vec4 low_planes[]; };
+layout(rgba32f, binding = IMAGE_AUX2) uniform writeonly image2D u_low_planes;
 uniform ivec2 u_low_input_size;
+
+const int BLOCK = REDUCTION * REDUCTION;
 
 void main() {
     ivec2 low = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(low, u_low_input_size))) return;
     ivec2 first = low * REDUCTION;
-    ivec2 last = min(first + REDUCTION, u_input_size) - 1;   // blocks may reach past the input
-    float z = SKY_Z;
-    ivec2 chosen = first;
-    for (int y = first.y; y <= last.y; ++y) {
-        for (int x = first.x; x <= last.x; ++x) {
-            float zi = fetch_z(ivec2(x, y));
-            if (!is_sky(zi) && (is_sky(z) || zi > z)) {
-                z = zi;
-                chosen = ivec2(x, y);
-            }
-        }
+    // the block's view z, read once (sky past the input's edges: blocks may reach past it)
+    float zs[BLOCK];
+    int nearest = 0;
+    for (int i = 0; i < BLOCK; ++i) {
+        ivec2 t = first + ivec2(i % REDUCTION, i / REDUCTION);
+        zs[i] = all(lessThan(t, u_input_size)) ? fetch_z(t) : SKY_Z;
+        if (!is_sky(zs[i]) && (is_sky(zs[nearest]) || zs[i] > zs[nearest])) nearest = i;
     }
-    if (((low.x + low.y) & 1) == 1 && !is_sky(z)) {
-        float near_z = z;
-        for (int y = first.y; y <= last.y; ++y) {
-            for (int x = first.x; x <= last.x; ++x) {
-                float zi = fetch_z(ivec2(x, y));
-                if (!is_sky(zi) && zi < z && abs(1.0 - zi / near_z) < u_depth_tolerance) {
-                    z = zi;
-                    chosen = ivec2(x, y);
-                }
-            }
-        }
-    }
+    float z = zs[nearest];
     int index = low.y * u_low_input_size.x + low.x;
     if (is_sky(z)) {
         low_z[index] = z;
 #if NORMALS
         low_normals[index] = vec4(0.0, 0.0, 1.0, 0.0);
 #endif
-        low_planes[index] = vec4(0.0, 0.0, 0.0, SKY_Z);
+        imageStore(u_low_planes, low, vec4(0.0, 0.0, 0.0, SKY_Z));
         return;
     }
-    vec2 centre = vec2(first) + 0.5 * float(REDUCTION);
-    // The depths of the block's texels on the chosen surface bound its depth at the centre (a
-    // surface that spans the block interpolates them): no extrapolation along a plane seen
-    // edge-on, at a silhouette, floats the reduced texel off the surface.
-    float z_lo = z, z_hi = z;
-    for (int y = first.y; y <= last.y; ++y) {
-        for (int x = first.x; x <= last.x; ++x) {
-            float zi = fetch_z(ivec2(x, y));
-            if (!is_sky(zi) && abs(1.0 - zi / z) < u_depth_tolerance) {
-                z_lo = min(z_lo, zi);
-                z_hi = max(z_hi, zi);
-            }
-        }
+    // Every other block: the farthest texel on the nearest one's surface. The depths of the
+    // block's texels on it bound its depth at the centre (a surface that spans the block
+    // interpolates them); without normals, their mean affine depth is that depth on a plane
+    // whose texels fill the block.
+    bool far_side = ((low.x + low.y) & 1) == 1;
+    int chosen = nearest;
+    float z_lo = z, z_hi = z, affine_sum = 0.0;
+    int on_surface = 0;
+    for (int i = 0; i < BLOCK; ++i) {
+        if (is_sky(zs[i]) || !(abs(1.0 - zs[i] / z) < u_depth_tolerance)) continue;
+        if (far_side && zs[i] < zs[chosen]) chosen = i;
+        z_lo = min(z_lo, zs[i]);
+        z_hi = max(z_hi, zs[i]);
+        affine_sum += affine_depth(zs[i]);
+        ++on_surface;
     }
+    vec2 centre = vec2(first) + 0.5 * float(REDUCTION);
 #if NORMALS
+    ivec2 texel = first + ivec2(chosen % REDUCTION, chosen / REDUCTION);
 #if NORMALS == 1
-    vec3 n = texelFetch(u_normals, chosen, 0).xyz;
+    vec3 n = texelFetch(u_normals, texel, 0).xyz;
     n = u_normals_unorm == 1 ? n * 2.0 - 1.0 : n;
     float len = length(n);
     n = len > 0.0 ? n / len : vec3(0.0);
 #else
-    vec3 n = normals[chosen.y * u_input_size.x + chosen.x].xyz;
+    vec3 n = normals[texel.y * u_input_size.x + texel.x].xyz;
 #endif
-    // view_position(centre, t) = a + t b (affine in t for both kinds of projection)
+    // view_position(centre, t) = a + t b (affine in t for both kinds of projection); clamped,
+    // no extrapolation along a plane seen edge-on (at a silhouette) floats the texel off it
     vec3 a = view_position(centre, 0.0), b = view_position(centre, 1.0) - a;
     float facing = dot(b, n);
-    float zc = abs(facing) > 1.0e-6 ? dot(view_position_at(chosen, z) - a, n) / facing : z;
+    float zc = abs(facing) > 1.0e-6 ? dot(view_position_at(texel, zs[chosen]) - a, n) / facing : zs[chosen];
     zc = clamp(zc, z_lo, z_hi);
     low_z[index] = zc;
     low_normals[index] = vec4(n, 0.0);
-    low_planes[index] = vec4(n, -dot(n, view_position(centre, zc)));
+    imageStore(u_low_planes, low, vec4(n, -dot(n, view_position(centre, zc))));
 #else
-    // without normals: the mean affine depth of the block's texels on that surface (exact on a
-    // plane whose texels fill the block)
-    float sum = 0.0;
-    int count = 0;
-    for (int y = first.y; y <= last.y; ++y) {
-        for (int x = first.x; x <= last.x; ++x) {
-            float zi = fetch_z(ivec2(x, y));
-            if (!is_sky(zi) && abs(1.0 - zi / z) < u_depth_tolerance) {
-                sum += affine_depth(zi);
-                ++count;
-            }
-        }
-    }
-    float zc = count == REDUCTION * REDUCTION ? from_affine(sum / float(count)) : z;
+    float zc = on_surface == BLOCK ? from_affine(affine_sum / float(BLOCK)) : zs[chosen];
     low_z[index] = zc;
-    low_planes[index] = vec4(0.0, 0.0, 1.0, -zc);
+    imageStore(u_low_planes, low, vec4(0.0, 0.0, 1.0, -zc));
 #endif
 }

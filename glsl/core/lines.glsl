@@ -140,10 +140,6 @@ int orientation_of_line(int global_line) {
 
 bool same_surface(float z, float z2) { return abs(1.0 - z2 / z) < u_depth_tolerance; }
 
-// Depth across a line is interpolated in the quantity that is affine in screen space across a
-// plane: 1/z for a perspective projection, z for an orthographic one.
-float affine_depth(float z) { return u_proj_w.x == 0.0 ? z : 1.0 / z; }
-float from_affine(float a) { return u_proj_w.x == 0.0 ? a : 1.0 / a; }
 
 // Three texels in a row lie on one plane when their successive steps of affine depth agree
 // to PLANE_CONTINUITY (exactly, up to rounding, for a plane; a plane receding to the horizon

@@ -17,10 +17,9 @@ uniform int u_normals_unorm;   // 1: stored as n * 0.5 + 0.5
 layout(std430, binding = BINDING_NORMALS) readonly buffer Normals { vec4 normals[]; };
 #endif
 // Each reduced texel's tangent plane (n, -n.q) (downsample.comp); sky: no point near.
-layout(std430, binding = BINDING_LOW_PLANES) readonly buffer LowPlanes { vec4 low_planes[]; };
+layout(rgba32f, binding = IMAGE_AUX2) uniform readonly image2D u_low_planes;
 layout(r32f, binding = IMAGE_AUX) uniform readonly image2D u_low_visibility;
 layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
-uniform ivec2 u_low_input_size;
 uniform ivec2 u_low_output_size;
 uniform int u_low_guard;
 
@@ -41,7 +40,7 @@ vec3 unit_normal(ivec2 texel) {
 // (p's distance from the texel's tangent plane in units of `tolerance`, 1 - the cosine between
 // their normals). Without normals the planes are z = const: the depth difference.
 vec2 mismatch(ivec2 low, vec3 p, vec3 n, float tolerance) {
-    vec4 plane = low_planes[low.y * u_low_input_size.x + low.x];
+    vec4 plane = imageLoad(u_low_planes, low);
 #if NORMALS
     return vec2(abs(dot(plane.xyz, p) + plane.w) / tolerance, 1.0 - dot(plane.xyz, n));
 #else

@@ -34,6 +34,11 @@ vec3 view_position(vec2 texel_centre, float z) {
 
 vec3 view_position_at(ivec2 texel, float z) { return view_position(vec2(texel) + 0.5, z); }
 
+// Depth across a plane is affine in screen space in this quantity: 1/z for a perspective
+// projection, z for an orthographic one (lines interpolate in it, blocks average in it).
+float affine_depth(float z) { return u_proj_w.x == 0.0 ? z : 1.0 / z; }
+float from_affine(float a) { return u_proj_w.x == 0.0 ? a : 1.0 / a; }
+
 // Unit vector from a point toward the viewer: the eye for perspective, +z for orthographic.
 vec3 toward_eye(vec3 p) {
     if (u_proj_w.x == 0.0) return vec3(0.0, 0.0, 1.0);
