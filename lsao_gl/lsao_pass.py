@@ -201,8 +201,8 @@ class LSAOPass(ComputePass):
         self._records = self.ctx.buffer(reserve=width * s.orientation_count * w * max(b.count for b in self.record_bands))
         self._objects.append(self._records)
         self._unmerged = self._unmerged_bent = None
-        if s.interleave > 1:
-            self._unmerged = self.ctx.buffer(reserve=4 * w * h)
+        if s.interleave > 1:     # (n, V) per pixel: glsl/core/gather.comp
+            self._unmerged = self.ctx.texture(self.size, 4, dtype="f4")
             self._objects.append(self._unmerged)
             if s.computes_bent_normals:   # each pixel's own set's bent normal, merged like V
                 self._unmerged_bent = self.ctx.buffer(reserve=16 * w * h)
@@ -263,12 +263,15 @@ class LSAOPass(ComputePass):
         self._set_rotation(frame_rotation(frame, self.settings.interleave))
         return super().run(depth, projection, normals, linear_depth=linear_depth)
 
-    def _gather_variant(self) -> dict:
-        """The gather's compile-time switches: its output (merged by the reconstruction or not)
-        and, at line and sample spacing 1, the pixel's own records in place of the taps."""
+    def _gather_variant(self, source: int) -> dict:
+        """The gather's compile-time switches: its output (merged by the reconstruction or not,
+        with the normals from ``source`` the merge weighs by) and, at line and sample spacing 1,
+        the pixel's own records in place of the taps."""
         s = self.settings
-        return dict(shader_variant(s), RECONSTRUCT=int(s.interleave > 1),
-                    UNIT_SPACING=int(s.line_spacing == 1 and s.sample_spacing == 1))
+        merge = s.interleave > 1
+        return dict(shader_variant(s), RECONSTRUCT=int(merge),
+                    UNIT_SPACING=int(s.line_spacing == 1 and s.sample_spacing == 1),
+                    NORMALS=source if merge else NO_NORMALS)
 
     def allocated_bytes(self) -> dict:
         sizes = super().allocated_bytes()
@@ -389,9 +392,11 @@ class LSAOPass(ComputePass):
         if source == APP_NORMALS:
             self._bind_normals(sweep, normals)
         merge = s.interleave > 1
-        gather = self.shaders.compute("core/gather.comp", **self._gather_variant())
+        gather = self.shaders.compute("core/gather.comp", **self._gather_variant(source))
         if merge:       # the gather's outputs (the sweep binds none of these)
-            self._unmerged.bind_to_storage_buffer(STORAGE_BINDINGS["AUX"])
+            if source == APP_NORMALS:
+                self._bind_normals(gather, normals)
+            self._unmerged.bind_to_image(IMAGE_UNITS["AUX"], read=False, write=True)
             if self._unmerged_bent is not None:
                 self._unmerged_bent.bind_to_storage_buffer(STORAGE_BINDINGS["BENT_NORMALS"])
         else:
@@ -414,8 +419,8 @@ class LSAOPass(ComputePass):
             reconstruct = self.shaders.compute("core/reconstruct.comp", NORMALS=source, INTERLEAVE=s.interleave,
                                                BENT_NORMALS=int(s.computes_bent_normals),
                                                MERGE_KERNEL=glsl_float_array(MERGE_KERNELS[s.interleave]))
-            if source == APP_NORMALS:
-                self._bind_normals(reconstruct, normals)
+            self.ctx.memory_barrier(moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
+            self._unmerged.bind_to_image(IMAGE_UNITS["AUX"], read=True, write=False)
             self._bind_output()
             if self.bent_normals is not None:
                 self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)

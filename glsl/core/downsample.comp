@@ -18,12 +18,7 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/view.glsl"
 
-#if NORMALS == 1
-layout(binding = UNIT_INPUT) uniform sampler2D u_normals;
-uniform int u_normals_unorm;   // 1: stored as n * 0.5 + 0.5
-#elif NORMALS == 2
-layout(std430, binding = BINDING_NORMALS) readonly buffer Normals { vec4 normals[]; };
-#endif
+#include "core/normals.glsl"
 layout(std430, binding = BINDING_LOW_Z) writeonly buffer LowZ { float low_z[]; };
 #if NORMALS
 layout(std430, binding = BINDING_LOW_NORMALS) writeonly buffer LowNormals { vec4 low_normals[]; };
@@ -76,14 +71,7 @@ void main() {
     vec2 centre = vec2(first) + 0.5 * float(REDUCTION);
 #if NORMALS
     ivec2 texel = first + ivec2(chosen % REDUCTION, chosen / REDUCTION);
-#if NORMALS == 1
-    vec3 n = texelFetch(u_normals, texel, 0).xyz;
-    n = u_normals_unorm == 1 ? n * 2.0 - 1.0 : n;
-    float len = length(n);
-    n = len > 0.0 ? n / len : vec3(0.0);
-#else
-    vec3 n = normals[texel.y * u_input_size.x + texel.x].xyz;
-#endif
+    vec3 n = unit_normal(texel);
     // view_position(centre, t) = a + t b (affine in t for both kinds of projection); clamped,
     // no extrapolation along a plane seen edge-on (at a silhouette) floats the texel off it
     vec3 a = view_position(centre, 0.0), b = view_position(centre, 1.0) - a;

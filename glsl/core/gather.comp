@@ -8,9 +8,13 @@ layout(local_size_x = 64) in;   // one 8x8 tile per workgroup
 
 layout(std430, binding = BINDING_RECORDS) readonly buffer Records { Record records[]; };
 #if RECONSTRUCT
-// Interleaved direction sets: reconstruct.comp merges each pixel with its neighbours' sets.
-layout(std430, binding = BINDING_AUX) writeonly buffer Unmerged { float unmerged[]; };
-void store(ivec2 pixel, float v) { unmerged[pixel.y * u_output_size.x + pixel.x] = v; }
+// Interleaved direction sets: reconstruct.comp merges each pixel with its neighbours' sets. It
+// weighs each neighbour by its normal: stored beside its V, (n, V), one load there per
+// neighbour instead of a depth-derived or texture normal each time.
+#include "core/normals.glsl"
+layout(rgba32f, binding = IMAGE_AUX) uniform writeonly image2D u_unmerged;
+vec3 own_normal = vec3(0.0);
+void store(ivec2 pixel, float v) { imageStore(u_unmerged, pixel, vec4(own_normal, v)); }
 #if BENT_NORMALS
 layout(std430, binding = BINDING_BENT_NORMALS) writeonly buffer UnmergedBent { vec4 unmerged_bent[]; };
 void store_bent(ivec2 pixel, vec3 b) { unmerged_bent[pixel.y * u_output_size.x + pixel.x] = vec4(b, 0.0); }
@@ -35,6 +39,9 @@ void main() {
     if (pixel.y < u_gather_rows.x || pixel.y >= u_gather_rows.y) return;    // another band's
     ivec2 texel = pixel + u_guard;
     float z = fetch_z(texel);
+#if RECONSTRUCT
+    own_normal = is_sky(z) ? vec3(0.0) : unit_normal(texel);
+#endif
     if (is_sky(z)) {
         store(pixel, 1.0);
 #if BENT_NORMALS && RECONSTRUCT

@@ -11,13 +11,8 @@
 layout(local_size_x = 64) in;   // one 8x8 tile per workgroup
 #include "core/lines.glsl"
 
-#if NORMALS == 1
-layout(binding = UNIT_INPUT) uniform sampler2D u_normals;
-uniform int u_normals_unorm;   // 1: stored as n * 0.5 + 0.5
-#elif NORMALS == 2
-layout(std430, binding = BINDING_NORMALS) readonly buffer Normals { vec4 normals[]; };
-#endif
-layout(std430, binding = BINDING_AUX) readonly buffer Unmerged { float unmerged[]; };
+// (n, V) per pixel from the gather: its unit normal (0 without normals) and its own set's V.
+layout(rgba32f, binding = IMAGE_AUX) uniform readonly image2D u_unmerged;
 layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
 #if BENT_NORMALS
 // The bent normals merge with V's weights (xyz: view-space unit bent normal, w: V).
@@ -26,20 +21,7 @@ layout(rgba16f, binding = IMAGE_BENT_NORMALS) uniform writeonly image2D u_bent_n
 vec3 bent_at(ivec2 pixel) { return unmerged_bent[pixel.y * u_output_size.x + pixel.x].xyz; }
 #endif
 
-vec3 unit_normal(ivec2 texel) {
-#if NORMALS == 1
-    vec3 n = texelFetch(u_normals, texel, 0).xyz;
-    n = u_normals_unorm == 1 ? n * 2.0 - 1.0 : n;
-    float len = length(n);
-    return len > 0.0 ? n / len : vec3(0.0);
-#elif NORMALS == 2
-    return normals[texel.y * u_input_size.x + texel.x].xyz;
-#else
-    return vec3(0.0);
-#endif
-}
-
-float unmerged_at(ivec2 pixel) { return unmerged[pixel.y * u_output_size.x + pixel.x]; }
+vec4 unmerged_at(ivec2 pixel) { return imageLoad(u_unmerged, pixel); }
 
 void main() {
     int tiles_x = (u_output_size.x + 7) / 8;
@@ -58,11 +40,12 @@ void main() {
         return;
     }
     vec3 p = view_position_at(texel, z);
-    vec3 n = unit_normal(texel);
+    vec4 own_entry = unmerged_at(pixel);
+    vec3 n = own_entry.xyz;
     float tolerance = MERGE_PLANE_TOLERANCE * length(p);
     const float kernel[] = MERGE_KERNEL;
     const int reach = kernel.length() / 2;
-    float own = unmerged_at(pixel);
+    float own = own_entry.w;
     vec2 merged = vec2(own, 1.0);      // (sum, weight) over neighbours on the same surface
     vec2 continuous = merged;          // ... over neighbours the depth continues to
     float beside = 0.0;                // the same-surface weight of the 8 adjacent pixels
@@ -78,7 +61,8 @@ void main() {
             if (is_sky(qz)) continue;
             vec3 d = view_position_at(q + u_guard, qz) - p;
             float w = kernel[dx + reach] * kernel[dy + reach];
-            float v = unmerged_at(q);
+            vec4 entry = unmerged_at(q);
+            float v = entry.w;
             bool adjacent = max(abs(dx), abs(dy)) == 1;
 #if NORMALS == 0
             w *= max(0.0, 1.0 - abs(d.z) / tolerance);
@@ -92,7 +76,7 @@ void main() {
 #endif
 #endif
 #if NORMALS != 0
-            w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(unit_normal(q + u_guard), n));
+            w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(entry.xyz, n));
             merged += w * vec2(v, 1.0);
             beside += adjacent ? w : 0.0;
 #if BENT_NORMALS

@@ -10,31 +10,13 @@
 layout(local_size_x = 64) in;   // one 8x8 tile per workgroup
 #include "core/view.glsl"
 
-#if NORMALS == 1
-layout(binding = UNIT_INPUT) uniform sampler2D u_normals;
-uniform int u_normals_unorm;   // 1: stored as n * 0.5 + 0.5
-#elif NORMALS == 2
-layout(std430, binding = BINDING_NORMALS) readonly buffer Normals { vec4 normals[]; };
-#endif
+#include "core/normals.glsl"
 // Each reduced texel's tangent plane (n, -n.q) (downsample.comp); sky: no point near.
 layout(rgba32f, binding = IMAGE_AUX2) uniform readonly image2D u_low_planes;
 layout(r32f, binding = IMAGE_AUX) uniform readonly image2D u_low_visibility;
 layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
 uniform ivec2 u_low_output_size;
 uniform int u_low_guard;
-
-vec3 unit_normal(ivec2 texel) {
-#if NORMALS == 1
-    vec3 n = texelFetch(u_normals, texel, 0).xyz;
-    n = u_normals_unorm == 1 ? n * 2.0 - 1.0 : n;
-    float len = length(n);
-    return len > 0.0 ? n / len : vec3(0.0);
-#elif NORMALS == 2
-    return normals[texel.y * u_input_size.x + texel.x].xyz;
-#else
-    return vec3(0.0);
-#endif
-}
 
 // How far reduced texel `low` (inside the reduced output) is from the pixel's surface (p, n):
 // (p's distance from the texel's tangent plane in units of `tolerance`, 1 - the cosine between

@@ -34,8 +34,8 @@ class TapGatherPass(LSAOPass):
     """The pass with the general gather (8 candidate taps per orientation) at every spacing:
     the flow before the unit-spacing gather read the pixel's own records."""
 
-    def _gather_variant(self) -> dict:
-        return dict(super()._gather_variant(), UNIT_SPACING=0)
+    def _gather_variant(self, source: int) -> dict:
+        return dict(super()._gather_variant(source), UNIT_SPACING=0)
 
 
 def gpu_segment_length(settings: Settings, size, guard: int, limit: int = 2 ** 31 - 1) -> int:
