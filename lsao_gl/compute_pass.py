@@ -5,6 +5,7 @@ from __future__ import annotations
 import abc
 import math
 import time
+import weakref
 
 import moderngl
 import numpy as np
@@ -33,13 +34,37 @@ def check_size(size) -> tuple:
     return w, h
 
 
+def check_input_size(size: tuple, guard_band: int) -> tuple:
+    """The depth input's size, ``size`` plus ``guard_band`` texels on each side; refused in one
+    line naming both when it exceeds MAX_SIZE (checked before any GL work: the pass and
+    ``ambient_obscurance`` say the same)."""
+    w, h = size
+    iw, ih = w + 2 * guard_band, h + 2 * guard_band
+    if max(iw, ih) > MAX_SIZE:
+        room = (MAX_SIZE - max(w, h)) // 2
+        raise ValueError(f"the depth input, size {w}x{h} plus guard_band {guard_band} on each side, is {iw}x{ih}: "
+                         f"beyond {MAX_SIZE} texels per side (guard_band at most {max(room, 0)} at this size)")
+    return iw, ih
+
+
 def check_window_depth(depth: np.ndarray) -> None:
     """Window depth lies in [0, 1]; a finite value outside it means the input holds something
     else (most often linear view depth), which would otherwise all be taken as sky."""
     finite = depth[np.isfinite(depth)]
-    if finite.size and (finite.min() < 0.0 or finite.max() > 1.0):
-        raise ValueError(f"depth holds values in [{finite.min():.6g}, {finite.max():.6g}], outside window "
+    if finite.size:
+        check_window_depth_range(float(finite.min()), float(finite.max()))
+
+
+def check_window_depth_range(low: float, high: float) -> None:
+    """Raise the one-line ValueError of :func:`check_window_depth` for finite values in [low, high]."""
+    if low < 0.0 or high > 1.0:
+        raise ValueError(f"depth holds values in [{low:.6g}, {high:.6g}], outside window "
                          f"depth's [0, 1]: pass linear_depth=True if it is linear view depth")
+
+
+# Window-depth range checks remembered per pass: a float texture's values are checked on the
+# first run that reads it as window depth, never per frame; this many textures are remembered.
+CHECKED_DEPTH_TEXTURES = 32
 
 
 def coprime_stride(n: int) -> int:
@@ -98,6 +123,7 @@ class ComputePass(abc.ABC):
     def __init__(self, ctx: moderngl.Context, size, guard_band: int, shaders: ShaderLibrary | None) -> None:
         check_context(ctx)
         self.size = check_size(size)
+        check_input_size(self.size, guard_band)     # before any GL work
         self.guard_band = guard_band
         self.ctx = ctx
         self._own_shaders = shaders is None
@@ -108,23 +134,26 @@ class ComputePass(abc.ABC):
         self.dispatches: dict = {}
         """Shader invocations per stage of the last run (workgroups the stage needs x their size)."""
         self._group_limits = ctx.info["GL_MAX_COMPUTE_WORK_GROUP_COUNT"]
-        self._sampler = ctx.sampler(filter=(moderngl.NEAREST, moderngl.NEAREST), compare_func="",
-                                    repeat_x=False, repeat_y=False)
+        self._released = False
+        self._stale = "no run() yet"   # why read() has no result (None: the last run's result is current)
+        self._checked_depths: dict = {}   # see _depth_range_checked
         self._objects: list = []
-        self._window_depth_checked = False   # see run: a float texture's values, on its first run only
-        self._allocate()
+        with glstate.kept_bindings(ctx):   # moderngl binds what it creates on its own unit and buffer target
+            self._sampler = ctx.sampler(filter=(moderngl.NEAREST, moderngl.NEAREST), compare_func="",
+                                        repeat_x=False, repeat_y=False)
+            self._allocate()
 
     # ---- lifetime ------------------------------------------------------------------------
 
-    def _allocate(self) -> None:
-        w, h = self.size
-        g = self.guard_band
-        self.input_size = (w + 2 * g, h + 2 * g)
-        if max(self.input_size) > MAX_SIZE:
-            raise ValueError(f"input size {self.input_size} exceeds {MAX_SIZE} texels per side")
+    def _allocate(self, visibility: moderngl.Texture | None = None) -> None:
+        """Allocate for the current size and settings; ``visibility``: the output texture to
+        keep (the app may hold it), of this size."""
+        self.input_size = check_input_size(self.size, self.guard_band)
         self._view_z = self.ctx.buffer(reserve=4 * self.input_size[0] * self.input_size[1])
-        self.visibility = self.ctx.texture(self.size, 1, dtype="f4")
-        self.visibility.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        if visibility is None:
+            visibility = self.ctx.texture(self.size, 1, dtype="f4")
+            visibility.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.visibility = visibility
         self._frame_block = self.ctx.buffer(reserve=FRAME.size)
         self._objects = [self._view_z, self.visibility, self._frame_block]
         self._build()
@@ -133,17 +162,29 @@ class ComputePass(abc.ABC):
         """Subclass hook: allocate what depends on size and settings (append to _objects)."""
 
     def _reallocate(self) -> None:
-        for obj in self._objects:
-            obj.release()
-        self._objects = []
-        self._allocate()
+        """Free and allocate again for the current size and settings. The visibility texture
+        is kept where its size allows, so that one the app holds (run's return) stays valid."""
+        keep = self.visibility if self.visibility.size == self.size else None
+        with glstate.kept_bindings(self.ctx):
+            for obj in self._objects:
+                if obj is not keep:
+                    obj.release()
+            self._objects = []
+            self._allocate(keep)
+
+    def _check_alive(self, method: str) -> None:
+        if self._released:
+            raise RuntimeError(f"{type(self).__name__}.{method}() after release()")
 
     def resize(self, size) -> None:
-        """Reallocate for a new output size (the app's window was resized)."""
+        """Reallocate for a new output size (the app's window was resized). A new size makes
+        a new :attr:`visibility` texture (the old one is released): take run()'s return again."""
+        self._check_alive("resize")
         size = check_size(size)
         if size != self.size:
+            check_input_size(size, self.guard_band)   # before anything is freed
             self.size = size
-            self._window_depth_checked = False
+            self._stale = "resize() reallocated the output"
             self._reallocate()
 
     def allocated_bytes(self) -> dict:
@@ -169,15 +210,19 @@ class ComputePass(abc.ABC):
         return False
 
     def release(self) -> None:
-        """Free everything this pass created (never the app's objects). Idempotent."""
-        for obj in self._objects:
-            obj.release()
-        self._objects = []
-        if self._sampler is not None:
-            self._sampler.release()
-            self._sampler = None
-        if self._own_shaders:
-            self.shaders.release()
+        """Free everything this pass created (never the app's objects). Idempotent; every
+        other method raises RuntimeError afterwards."""
+        with glstate.kept_bindings(self.ctx):
+            for obj in self._objects:
+                obj.release()
+            self._objects = []
+            if self._sampler is not None:
+                self._sampler.release()
+                self._sampler = None
+            if self._own_shaders:
+                self.shaders.release()
+        self._released = True
+        self._checked_depths.clear()
 
     def __enter__(self):
         return self
@@ -272,21 +317,21 @@ class ComputePass(abc.ABC):
     def run(self, depth: moderngl.Texture, projection, normals: moderngl.Texture | None = None, *,
             linear_depth: bool | None = None) -> moderngl.Texture:
         """Compute visibility into :attr:`visibility` and return it (see LSAOPass.run)."""
-        if self._sampler is None:
-            raise RuntimeError(f"{type(self).__name__}.run() after release()")
+        self._check_alive("run")
         projection = Projection(projection)
         linear = self.check_depth(depth, linear_depth)
         self.check_normals(normals)
         self._check_extra(normals)
         self.timings, self.dispatches = {}, {}
-        self._frame_block.write(FRAME.pack(self.frame_values(projection)))
-        saved = glstate.snapshot()
+        self._stale = "the last run() failed"
+        saved = glstate.snapshot(texture_units=(*TEXTURE_UNITS.values(), self.ctx.default_texture_unit))
         try:
+            self._frame_block.write(FRAME.pack(self.frame_values(projection)))
             self._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
             lin = self.shaders.compute("core/linearize.comp", LINEAR_DEPTH=int(linear), SAMPLES=depth.samples)
             self._sampler.use(TEXTURE_UNITS["INPUT"])
             depth.use(TEXTURE_UNITS["INPUT"])
-            if not linear and not depth.depth and not self._window_depth_checked:
+            if not linear and not depth.depth and not self._depth_range_checked(depth):
                 self._check_window_depth_texture(depth)
             self._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
             iw, ih = self.input_size
@@ -299,17 +344,56 @@ class ComputePass(abc.ABC):
         finally:
             self._sampler.clear(TEXTURE_UNITS["INPUT"])
             glstate.restore(saved)
+        self._stale = None
         if self.profile:
             self.timings["total"] = sum(self.timings.values())
         return self.visibility
 
+    def _depth_key(self, depth: moderngl.Texture) -> tuple:
+        return depth.glo, depth.size, depth.samples, depth.dtype
+
+    def _depth_range_checked(self, depth: moderngl.Texture, mark: bool = False) -> bool:
+        """Whether ``depth`` (as window depth) was range-checked by this pass before; ``mark``:
+        remember it as checked. Keyed by its GL name, size, samples and type. A GL name is
+        reused once its texture is released, so an entry counts only while the object that it
+        was made for is this one, or is alive and unreleased (another wrapper of the same GL
+        texture: ``ctx.external_texture``), or was collected without freeing its name (moderngl
+        frees on collection only in gc_mode "auto")."""
+        key = self._depth_key(depth)
+        if mark:
+            self._checked_depths.pop(key[0], None)
+            self._checked_depths[key[0]] = (key, weakref.ref(depth))
+            while len(self._checked_depths) > CHECKED_DEPTH_TEXTURES:
+                self._checked_depths.pop(next(iter(self._checked_depths)))
+            return True
+        entry = self._checked_depths.get(key[0])
+        if entry is None or entry[0] != key:
+            return False
+        seen = entry[1]()
+        if seen is None:
+            return self.ctx.gc_mode != "auto"
+        return seen is depth or glstate.alive(seen)
+
     def _check_window_depth_texture(self, depth: moderngl.Texture) -> None:
-        """A float colour texture (R16F / R32F, bound on the active unit) said to hold window depth
-        is read back once, on the first run (and after a resize), not every frame; a depth format
-        (also behind ``ctx.external_texture``) holds window depth by construction."""
-        if glstate.bound_texture_format() in (glstate.R16F, glstate.R32F):
-            check_window_depth(np.frombuffer(depth.read(), np.float16 if depth.dtype == "f2" else np.float32))
-        self._window_depth_checked = True
+        """A float colour texture (R16F / R32F, single- or multisampled, bound on the input
+        unit) said to hold window depth is range-checked once, on the first run that reads it,
+        not every frame: a small stage reduces its finite samples to their minimum and maximum
+        (8 bytes read back). A depth format (also behind ``ctx.external_texture``) holds window
+        depth by construction."""
+        if glstate.bound_texture_format(multisampled=bool(depth.samples)) in (glstate.R16F, glstate.R32F):
+            program = self.shaders.compute("core/depth_range.comp", SAMPLES=depth.samples)
+            keys = self.ctx.buffer(np.array([0xFFFFFFFF, 0], np.uint32).tobytes())
+            try:
+                keys.bind_to_storage_buffer(STORAGE_BINDINGS["AUX"])
+                program["u_size"].value = depth.size
+                program.run((depth.size[0] + 7) // 8, (depth.size[1] + 7) // 8)
+                self.ctx.memory_barrier(moderngl.BUFFER_UPDATE_BARRIER_BIT)
+                low, high = np.frombuffer(keys.read(), np.uint32)
+            finally:
+                keys.release()
+            if high >= low:     # some sample was finite
+                check_window_depth_range(*(float(from_order_key(k)) for k in (low, high)))
+        self._depth_range_checked(depth, mark=True)
 
     def _check_extra(self, normals) -> None:
         """Subclass hook for further input checks (before any GL call)."""
@@ -330,5 +414,19 @@ class ComputePass(abc.ABC):
         return (((self.size[0] + 7) // 8) * ((self.size[1] + 7) // 8),)
 
     def read(self) -> np.ndarray:
-        """The visibility as a float32 (height, width) array, row 0 = bottom."""
-        return np.frombuffer(self.visibility.read(), dtype=np.float32).reshape(self.size[1], self.size[0]).copy()
+        """The visibility of the last run as a float32 (height, width) array, row 0 = bottom.
+        RuntimeError when no result stands for the current size and settings: before the first
+        run, after a resize, after an update that changed a setting, after a failed run."""
+        self._check_alive("read")
+        if self._stale is not None:
+            raise RuntimeError(f"run() first: {self._stale}")
+        with glstate.kept_bindings(self.ctx):
+            data = self.visibility.read()
+        return np.frombuffer(data, dtype=np.float32).reshape(self.size[1], self.size[0]).copy()
+
+
+def from_order_key(key: int) -> np.float32:
+    """The float32 of core/depth_range.comp's order-preserving uint key (see order_key there)."""
+    key = int(key)
+    bits = key & 0x7FFFFFFF if key & 0x80000000 else ~key & 0xFFFFFFFF
+    return np.array([bits], np.uint32).view(np.float32)[0]

@@ -8,8 +8,12 @@ import moderngl
 from .constants import IMAGE_UNITS, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS
 
 
-def _alive(obj) -> bool:
+def alive(obj) -> bool:
+    """Whether a moderngl object exists and has not been released."""
     return obj is not None and type(getattr(obj, "mglo", None)).__name__ != "InvalidObject"
+
+
+_alive = alive
 
 
 @contextmanager
@@ -43,6 +47,9 @@ UBO_BINDING, UBO_START, UBO_SIZE = 0x8A28, 0x8A29, 0x8A2A
 TEXTURE0, TEXTURE_2D, SHADER_STORAGE_BUFFER, UNIFORM_BUFFER = 0x84C0, 0x0DE1, 0x90D2, 0x8A11
 TEXTURE_INTERNAL_FORMAT, R16F, R32F = 0x1003, 0x822D, 0x822E
 TEXTURE_2D_MULTISAMPLE, TEXTURE_BINDING_2D_MULTISAMPLE = 0x9100, 0x9104   # a multisampled depth input
+# moderngl binds every buffer it creates, writes or reads on GL_ARRAY_BUFFER, and every texture
+# it creates or reads on its default unit (the last one), which it also leaves active.
+ARRAY_BUFFER, ARRAY_BUFFER_BINDING = 0x8892, 0x8894
 
 
 def gl_library():
@@ -81,15 +88,41 @@ def _get_i64(gl, pname, index) -> int:
     return v.value
 
 
-def bound_texture_format() -> int | None:
-    """The internal format of the 2-D texture bound on the active unit (moderngl cannot tell an
-    external depth texture from a colour one), or None without a GL library."""
+def bound_texture_format(multisampled: bool = False) -> int | None:
+    """The internal format of the 2-D (or 2-D multisample) texture bound on the active unit
+    (moderngl cannot tell an external depth texture from a colour one), or None without a GL
+    library."""
     gl = gl_library()
     if gl is None:
         return None
     v = ctypes.c_int(0)
-    gl.glGetTexLevelParameteriv(TEXTURE_2D, 0, TEXTURE_INTERNAL_FORMAT, ctypes.byref(v))
+    gl.glGetTexLevelParameteriv(TEXTURE_2D_MULTISAMPLE if multisampled else TEXTURE_2D, 0, TEXTURE_INTERNAL_FORMAT,
+                                ctypes.byref(v))
     return v.value
+
+
+@contextmanager
+def kept_bindings(ctx: moderngl.Context):
+    """Restore what moderngl's object creation, writes and reads change behind the app's back:
+    the active texture unit, the 2-D (and multisample) texture on moderngl's default unit and
+    the GL_ARRAY_BUFFER binding. Names deleted meanwhile come back as 0. A few glGet calls."""
+    gl = gl_library()
+    if gl is None:
+        yield
+        return
+    unit = ctx.default_texture_unit
+    active, array = _get(gl, ACTIVE_TEXTURE), _get(gl, ARRAY_BUFFER_BINDING)
+    gl.glActiveTexture(TEXTURE0 + unit)
+    textures = _get(gl, TEXTURE_BINDING_2D), _get(gl, TEXTURE_BINDING_2D_MULTISAMPLE)
+    gl.glActiveTexture(active)
+    try:
+        yield
+    finally:
+        gl.glActiveTexture(TEXTURE0 + unit)
+        for target, name in zip((TEXTURE_2D, TEXTURE_2D_MULTISAMPLE), textures):
+            gl.glBindTexture(target, name if name and gl.glIsTexture(name) else 0)
+        gl.glActiveTexture(active)
+        gl.glBindBuffer(ARRAY_BUFFER, array if array and gl.glIsBuffer(array) else 0)
 
 
 def snapshot(texture_units=tuple(TEXTURE_UNITS.values()), image_units=tuple(IMAGE_UNITS.values()),
@@ -100,8 +133,8 @@ def snapshot(texture_units=tuple(TEXTURE_UNITS.values()), image_units=tuple(IMAG
     gl = gl_library()
     if gl is None:
         return None
-    state = {"program": _get(gl, CURRENT_PROGRAM), "active": _get(gl, ACTIVE_TEXTURE), "units": {}, "images": {},
-             "buffers": {}, "blocks": {}}
+    state = {"program": _get(gl, CURRENT_PROGRAM), "active": _get(gl, ACTIVE_TEXTURE),
+             "array": _get(gl, ARRAY_BUFFER_BINDING), "units": {}, "images": {}, "buffers": {}, "blocks": {}}
     for unit in texture_units:
         gl.glActiveTexture(TEXTURE0 + unit)
         state["units"][unit] = (_get(gl, TEXTURE_BINDING_2D), _get(gl, SAMPLER_BINDING),
@@ -132,6 +165,8 @@ def restore(state: dict | None) -> None:
         gl.glBindTexture(TEXTURE_2D_MULTISAMPLE, multisampled if multisampled and gl.glIsTexture(multisampled) else 0)
         gl.glBindSampler(unit, sampler if sampler and gl.glIsSampler(sampler) else 0)
     gl.glActiveTexture(state["active"])
+    array = state.get("array", 0)
+    gl.glBindBuffer(ARRAY_BUFFER, array if array and gl.glIsBuffer(array) else 0)
     for unit, (name, level, layered, layer, access, fmt) in state["images"].items():
         alive = bool(name) and bool(gl.glIsTexture(name))
         gl.glBindImageTexture(unit, name if alive else 0, level if alive else 0, layered if alive else 0,

@@ -4,13 +4,14 @@ and specular occlusion, only when asked)."""
 from __future__ import annotations
 
 import math
+import operator
 from typing import NamedTuple
 
 import moderngl
 import numpy as np
 
-from . import layout, segments
-from .compute_pass import ComputePass
+from . import glstate, layout, segments
+from .compute_pass import ComputePass, check_input_size
 from .constants import (IMAGE_UNITS, MERGE_KERNELS, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS, WORK_COUNTERS,
                         glsl_float_array)
 from .settings import ESTIMATORS, THICKNESS_MODES, Settings, make_settings
@@ -105,6 +106,19 @@ def record_bands(height: int, row_bytes: int, margin: int, limit: int) -> list:
 
 
 GOLDEN_FRACTION = 0.6180339887498949
+MAX_FRAME = 2 ** 53   # |frame| below this: frame * GOLDEN_FRACTION keeps a fraction in float64
+
+
+def check_frame(frame) -> int | None:
+    """``run``'s frame as a Python int (numpy integers too), or None; one-line errors."""
+    if frame is None:
+        return None
+    if isinstance(frame, bool) or not hasattr(frame, "__index__"):
+        raise TypeError(f"frame must be an integer or None, got {type(frame).__name__}")
+    frame = operator.index(frame)
+    if not -MAX_FRAME < frame < MAX_FRAME:
+        raise ValueError(f"frame must be an integer in (-2**53, 2**53), got one of {frame.bit_length()} bits")
+    return frame
 
 
 def frame_rotation(frame: int | None, interleave: int) -> float:
@@ -245,10 +259,13 @@ class LSAOPass(ComputePass):
         temporally stable); an app that accumulates frames passes its frame counter, and each
         frame turns the direction sets by a further fraction (a golden-ratio sequence), so the
         accumulated result sees ever more directions."""
-        if frame is not None and (isinstance(frame, bool) or not isinstance(frame, int)):
-            raise TypeError(f"frame must be an integer or None, got {type(frame).__name__}")
+        self._check_alive("run")
+        frame = check_frame(frame)
         self._lighting_inputs = (albedo, roughness)
-        self._set_rotation(frame_rotation(frame, self.settings.interleave))
+        rotation = frame_rotation(frame, self.settings.interleave)
+        if rotation != self._rotation:
+            with glstate.kept_bindings(self.ctx):   # new line buffers, outside run's own state snapshot
+                self._set_rotation(rotation)
         return super().run(depth, projection, normals, linear_depth=linear_depth)
 
     def _gather_variant(self) -> dict:
@@ -265,15 +282,26 @@ class LSAOPass(ComputePass):
         return texture
 
     def update(self, **overrides) -> None:
-        """Change settings; size-dependent resources are rebuilt only when needed."""
+        """Change settings; size-dependent resources are rebuilt only when needed. The
+        :attr:`visibility` texture stays the same object (run()'s return stays valid), but a
+        changed setting leaves no current result: read() raises until the next run()."""
+        self._check_alive("update")
         new = self.settings.replace(**overrides)
         changed = {k for k in GPU_ROLES if getattr(new, k) != getattr(self.settings, k)}
+        if new.guard_band != self.guard_band:
+            check_input_size(self.size, new.guard_band)     # before anything is freed
         self.settings = new
         self.guard_band = new.guard_band
         if any("layout" in GPU_ROLES[k] for k in changed):
+            self._stale = self._stale or "update() rebuilt the output"
             self._reallocate()
-        elif any("block" in GPU_ROLES[k] for k in changed):   # the Lines block holds some of them
-            self._lines_block.write(self._lines_bytes(new, self.record_bands[0]))
+        elif changed:
+            # The last result was computed with the old value (strength too: V^p is applied
+            # by the run), so it is not the current settings' result.
+            self._stale = self._stale or f"update() changed {', '.join(sorted(changed))} since the last run"
+            if any("block" in GPU_ROLES[k] for k in changed):   # the Lines block holds some of them
+                with glstate.kept_bindings(self.ctx):
+                    self._lines_block.write(self._lines_bytes(new, self.record_bands[0]))
 
     def _check_extra(self, normals) -> None:
         s = self.settings
@@ -421,6 +449,7 @@ class LSAOPass(ComputePass):
         """Benchmark aid: what the sweep did in the last run with :attr:`count_work` set, per
         stage (``"sweep"``, and ``"sweep_state"`` when segmented): {name: count} for the names of
         :data:`lsao_gl.constants.WORK_COUNTERS`, summed over every line and direction."""
+        self._check_alive("work_counts")
         if self._counters is None:
             raise RuntimeError("work_counts needs a run with count_work = True")
         counts = np.frombuffer(self._counters.read(), np.uint32).astype(np.int64).reshape(2, len(WORK_COUNTERS))
@@ -431,6 +460,7 @@ class LSAOPass(ComputePass):
         """Benchmark aid: the stack depth stored at every segment boundary by the last run
         (int, one per (direction, segment) that starts from a stored stack), or None when
         the sweep is not segmented."""
+        self._check_alive("checkpoint_depths")
         if self._checkpoints is None:
             return None
         n, cap = self.segments.count, self.settings.stack_capacity

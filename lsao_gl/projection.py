@@ -23,6 +23,18 @@ def _structured(m: np.ndarray) -> bool:
     return all(m[i, j] == 0.0 for i, j in _ZEROS) and m[0, 0] != 0.0 and m[1, 1] != 0.0
 
 
+def _shows_depth_in_front(m: np.ndarray) -> bool:
+    """Whether some view z < 0 (in front of the eye, w > 0) maps into NDC z's [-1, 1]. For a
+    perspective ((a, b), (c, 0)) (z row, w row), c < 0: NDC z = a/c + b/(c z) sweeps from
+    sign(b) * inf at the eye to a/c at infinity. An orthographic matrix always does."""
+    if m[3, 2] == 0.0:
+        return True
+    if m[3, 2] > 0.0:
+        return False
+    ratio = m[2, 2] / m[3, 2]
+    return ratio < 1.0 if m[2, 3] > 0.0 else ratio > -1.0 if m[2, 3] < 0.0 else False
+
+
 def _canonical_w(m: np.ndarray) -> bool:
     return (m[3, 2] != 0.0 and m[3, 3] == 0.0) or (m[3, 2] == 0.0 and m[3, 3] != 0.0)
 
@@ -60,12 +72,22 @@ class Projection:
 
     @staticmethod
     def _orient(m: np.ndarray) -> np.ndarray:
+        """The math-order matrix of ``m`` or of its transpose (GL memory order). Only the
+        lower right 2x2 block (z row, w row) can read both ways: the transpose of
+        ((a, b), (c, 0)) is ((a, c), (b, 0)). Decided by what cannot be ambiguous first, that
+        a perspective looks down -z (w = c z with c < 0: a reversed-Z matrix has b > 0, so its
+        transpose looks down +z), then by the w row every library writes, (0, 0, -1, 0) or
+        (0, 0, 0, 1); a matrix that still reads both ways is taken in math order."""
         candidates = [c for c in (m, m.T) if _structured(c) and _canonical_w(c)]
         if not candidates:
             raise ValueError(
                 "projection is not a perspective or orthographic matrix (expected zeros at "
                 "[0,1], [1,0], [2,0], [2,1], [3,0], [3,1] and a w row (0, 0, -1, 0) or (0, 0, 0, 1))")
         if len(candidates) == 2 and not np.array_equal(m, m.T):
+            forward = [c for c in candidates if _shows_depth_in_front(c)]
+            if len(forward) == 1:
+                return forward[0].copy()
+
             # Both read as valid: prefer the one whose w row is (0, 0, +-1, 0) or (0, 0, 0, 1).
             def score(c):
                 return abs(c[3, 2]) == 1.0 or (c[3, 2] == 0.0 and c[3, 3] == 1.0)

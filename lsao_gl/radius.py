@@ -5,6 +5,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
+from .compute_pass import check_window_depth
 from .constants import RADIUS_FRACTION
 from .projection import Projection
 
@@ -23,7 +24,8 @@ def suggest_radius(depth, projection, *, linear_depth: bool = False) -> float:
     depth: the pass's depth input, a float (H, W) array (rows in GL order) or a single-sampled
         moderngl texture: window depth, or linear view depth with ``linear_depth=True``; sky
         as :meth:`lsao_gl.LSAOPass.run` reads it. projection: the 4x4 matrix that produced it.
-    Raises ValueError when no texel holds a surface (nothing to measure)."""
+    Raises ValueError when no texel holds a surface (nothing to measure), and for window depth
+    with finite values outside [0, 1] (pass ``linear_depth=True`` for linear depth)."""
     if isinstance(depth, moderngl.Texture):
         if depth.samples or depth.components != 1 or depth.dtype not in ("f2", "f4") and not depth.depth:
             raise ValueError("suggest_radius reads a single-sampled depth or 1-channel float texture")
@@ -33,6 +35,8 @@ def suggest_radius(depth, projection, *, linear_depth: bool = False) -> float:
     if depth.ndim != 2 or depth.size == 0:
         raise ValueError(f"depth must be an (H, W) array, got shape {depth.shape}")
     proj = Projection(projection)
+    if not linear_depth:
+        check_window_depth(depth)     # linear depth without its flag: name the flag, not "all sky"
     if linear_depth:
         with np.errstate(invalid="ignore"):
             z = np.where((depth > 0) & np.isfinite(depth), -depth, np.nan)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 FALLOFFS = ("inverse_square", "quadratic")
@@ -190,8 +191,14 @@ PRESETS = {
 }
 
 
-def make_settings(settings: Settings | None = None, **overrides) -> Settings:
-    """Settings from an optional base plus keyword overrides (unknown names raise TypeError)."""
+def make_settings(settings: Settings | Mapping | None = None, **overrides) -> Settings:
+    """Settings from an optional base plus keyword overrides (unknown names raise TypeError).
+    The base may also be a mapping of fields, such as a preset's overrides (``PRESETS["low"]``)."""
+    if isinstance(settings, Mapping):
+        settings = Settings().replace(**settings)
+    elif settings is not None and not isinstance(settings, Settings):
+        raise TypeError(f"settings must be a lsao_gl.Settings (a preset: Settings.preset(name)) or a dict of "
+                        f"settings, got {type(settings).__name__}")
     return (settings or Settings()).replace(**overrides) if overrides else (settings or Settings())
 
 

@@ -73,18 +73,31 @@ def test_linear_depth_without_its_flag_names_the_flag(ctx, demo_frame):
 
 def test_ambient_obscurance_from_worker_threads(demo_frame):
     # Worker threads used to fail with "cannot create buffer": the one shared headless context
-    # was current in another thread. Each thread now has its own, released when it ends.
+    # was current in another thread. Threads now borrow contexts from a pool: never one context in
+    # two threads at once, and a thread's context goes back to the pool (alive) when it ends.
     import gc
+    import threading
     from concurrent.futures import ThreadPoolExecutor
+    from lsao_gl import glstate
+    from lsao_gl.functional import CONTEXTS
     expected = lsao_gl.ambient_obscurance(demo_frame.depth, demo_frame.projection)
     with ThreadPoolExecutor(max_workers=2) as pool:
         results = list(pool.map(lambda _: lsao_gl.ambient_obscurance(demo_frame.depth, demo_frame.projection),
                                 range(4)))
-        contexts = list(pool.map(lambda _: lsao_gl.default_context(), range(2)))
     assert all(r.tobytes() == expected.tobytes() for r in results)
-    assert lsao_gl.default_context() not in contexts
+    together = threading.Barrier(2)
+
+    def hold(_):
+        ctx = lsao_gl.default_context()
+        together.wait(timeout=30)       # both threads hold theirs at the same time
+        return ctx
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        contexts = list(pool.map(hold, range(2)))
+    assert contexts[0] is not contexts[1]
     gc.collect()
-    assert all(type(c.mglo).__name__ == "InvalidObject" for c in contexts)   # released with their threads
+    idle = [entry.ctx for entry in CONTEXTS._idle]
+    assert all(glstate.alive(c) and any(c is i for i in idle) for c in contexts)   # given back with their threads
 
 
 @pytest.mark.parametrize("size", [(1, 1), (1, 17), (17, 1), (2, 3), (13, 7), (31, 29), (97, 5)])
