@@ -252,8 +252,13 @@ class ComputePass(abc.ABC):
                 raise ValueError("a depth texture holds window depth: linear_depth=True does not apply")
             return False
         if depth.components != 1 or depth.dtype not in ("f2", "f4"):
-            raise ValueError(f"depth must be a depth texture or a 1-channel float texture (f2/f4), got "
+            raise ValueError(f"depth must be a depth texture or a 1-channel float texture (f4), got "
                              f"{depth.components} channel(s) of {depth.dtype}")
+        if depth.dtype == "f2":
+            # 11 significant bits make an open plane a staircase whose steps occlude (V 0.98 on a
+            # floor, 0.94 at strength 8, where f4 gives 0.99999): refused rather than darkened.
+            raise ValueError("depth in a half-float (f2, R16F) texture is too coarse (11 bits: open planes darken "
+                             "by up to 2 %): give the pass an f4 (R32F) or a depth texture")
         return True if linear_depth is None else bool(linear_depth)
 
     def check_normals(self, normals) -> None:

@@ -137,19 +137,23 @@ class LSAOPass(ComputePass):
     ``LSAOPass(ctx, size, **settings)`` allocates everything for an output of ``size`` =
     (width, height) pixels; the depth input must be ``size + 2 * guard_band`` on each axis.
     ``run(depth, projection, normals=None)`` returns :attr:`visibility`, an ``r32f`` texture
-    of ``size`` holding V in [0, 1] (1 = unoccluded, sky = 1), rows in GL order.
+    of ``size`` holding V in [0, 1] (1 = unoccluded, sky = 1), rows in GL order. It is the same
+    texture object for the pass's life while the size stays (an ``update()`` that rebuilds keeps
+    it); ``resize()`` to a new size releases it and makes another: take run()'s return again.
 
     run's inputs:
         depth: the app's depth texture (``ctx.depth_texture``: window-space depth), or a
-            1-channel float texture of window depth (``linear_depth=False``) or of linear view
-            depth, the positive distance along -z (``linear_depth=True``, the default for
-            non-depth textures). Size: output size plus the guard band on each side.
+            1-channel 32-bit float texture (f4, R32F) of window depth (``linear_depth=False``)
+            or of linear view depth, the positive distance along -z (``linear_depth=True``, the
+            default for non-depth textures); half floats (f2) are refused, too coarse for AO.
+            Size: output size plus the guard band on each side.
             Either may be multisampled (2 to 16 samples, an MSAA app's own target): each
             pixel takes the nearest of its samples that is not sky (the surface in front:
             an average would lie on no surface, a floating ridge along every silhouette).
             Far-plane depth and non-finite values are sky (and linear depth <= 0). A float
-            texture of window depth is read back on the pass's first run (and after a resize):
-            finite values outside [0, 1] raise ValueError (pass ``linear_depth=True``).
+            texture of window depth is range-checked on the first run that reads it (each
+            texture the pass has not seen, multisampled too; never per frame): finite values
+            outside [0, 1] raise ValueError (pass ``linear_depth=True``).
         projection: 4x4, the matrix that produced ``depth`` (covering the guard band); see
             :mod:`lsao_gl.projection` for the convention (pyrr's works as is).
         normals: optional view-space unit normals, same size as ``depth``, 3 or 4 channels;
