@@ -91,3 +91,35 @@ def test_a_given_library_is_used_even_when_empty(ctx):
     with lsao_gl.LSAOPass(ctx, (16, 16), shaders=library) as ao:
         assert ao.shaders is library
     library.release()
+
+
+def test_threads_borrow_contexts_so_memory_levels_off(demo_frame):
+    # Each worker thread used to make its own context and release it when it ended, which left
+    # about 4 MB behind in the driver per thread (119.6 to 356.5 MB over 12 rounds of 4 threads,
+    # without bound for a pool that keeps making threads). Threads now borrow from one pool.
+    import threading
+    import lsao_gl
+    from lsao_gl import functional
+    depth = demo_frame.depth[:24, :32].copy()
+    results = []
+
+    def call():
+        results.append(lsao_gl.ambient_obscurance(depth, demo_frame.projection).tobytes())
+
+    def round_of(threads=4):
+        workers = [threading.Thread(target=call) for _ in range(threads)]
+        for t in workers:
+            t.start()
+        for t in workers:
+            t.join()
+
+    for _ in range(4):          # warm up: the pool's contexts, their compiled shaders, the allocator
+        round_of()
+    created, start = getattr(functional, "CONTEXTS", None), rss_mb()
+    created = created and created.created
+    for _ in range(20):         # 80 threads more
+        round_of()
+    grown = rss_mb() - start
+    assert grown < 24.0, grown                     # measured 4.0 to 4.6 MB (per-thread contexts: 325 MB)
+    assert functional.CONTEXTS.created - created <= 1        # no context made per thread
+    assert len(set(results)) == 1                  # and every thread's result bit-identical
