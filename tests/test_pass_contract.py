@@ -370,3 +370,90 @@ def test_suggest_radius_names_linear_depth_for_window_depth_out_of_range(ctx):
         lsao_gl.suggest_radius(tex, PROJ)
     assert lsao_gl.suggest_radius(np.full((16, 16), 3.0, np.float32), PROJ, linear_depth=True) > 0
     tex.release()
+
+
+# ---- the property test: MSAA and half-float depth, strength, frames, update and resize --------
+
+from hypothesis import HealthCheck, event, given, settings as hypothesis_settings, strategies as st  # noqa: E402
+
+_SCENES: dict = {}
+
+
+def _scene_depth(size, linear: bool) -> tuple:
+    """The demo scene at ``size`` (cached): window or linear depth, and its projection."""
+    if size not in _SCENES:
+        _SCENES[size] = analytic.demo_scene().render(analytic.default_camera(size), size)
+    frame = _SCENES[size]
+    if linear:
+        return np.where(np.isnan(frame.view_z), np.inf, -frame.view_z).astype(np.float32), frame.projection
+    return frame.depth.copy(), frame.projection
+
+
+def _inputs(ctx, data, size, guard_band):
+    """A depth texture for an output of ``size``: what the app might pass, drawn."""
+    w, h = size[0] + 2 * guard_band, size[1] + 2 * guard_band
+    linear = data.draw(st.booleans(), "linear")
+    depth, projection = _scene_depth((w, h), linear)
+    junk = data.draw(st.lists(st.tuples(st.integers(0, h - 1), st.integers(0, w - 1),
+                                        st.sampled_from([np.nan, np.inf, -np.inf])), max_size=4), "junk")
+    for y, x, value in junk:                      # non-finite texels are sky, never an error
+        depth[y, x] = value
+    out_of_range = not linear and data.draw(st.integers(0, 3), "window depth out of range") == 0
+    if out_of_range:
+        depth[data.draw(st.integers(0, h - 1)), data.draw(st.integers(0, w - 1))] = 5.0
+    dtype = data.draw(st.sampled_from(["f4", "f4", "f4", "f4", "f2"]), "dtype")
+    samples = data.draw(st.sampled_from([0, 2, 4]), "samples")
+    single = _texture(ctx, depth, dtype)
+    texture = msaa_copy(ctx, single, samples, dtype) if samples else single
+    return texture, single, projection, linear, dtype, out_of_range
+
+
+@hypothesis_settings(max_examples=60, deadline=None, derandomize=True,
+                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(data=st.data())
+def test_any_input_strength_frame_update_and_resize(ctx, library, data):
+    size = (data.draw(st.integers(1, 20), "width"), data.draw(st.integers(1, 14), "height"))
+    choice = dict(directions=st.sampled_from([2, 4, 8]), interleave=st.sampled_from([1, 2]),
+                  estimator=st.sampled_from(["cosine", "paper"]), guard_band=st.integers(0, 2),
+                  strength=st.floats(0.125, 8.0), radius=st.floats(0.2, 3.0))
+    settings = lsao_gl.Settings(**{k: data.draw(v, k) for k, v in choice.items() if k != "estimator"},
+                                estimator=data.draw(choice["estimator"], "estimator"))
+    frame = data.draw(st.one_of(st.none(), st.integers(-10 ** 6, 10 ** 6), st.just(np.int64(7))), "frame")
+    made = []
+    with lsao_gl.LSAOPass(ctx, size, settings=settings, shaders=library) as p:
+        for step in range(2):
+            texture, single, projection, linear, dtype, out_of_range = _inputs(ctx, data, p.size, p.guard_band)
+            made += [texture, single]
+            event("half-float refused" if dtype == "f2" else "out of range refused" if out_of_range else
+                  f"ran, {texture.samples} samples")
+            if dtype == "f2":
+                with pytest.raises(ValueError, match="half-float"):
+                    p.run(texture, projection, linear_depth=linear, frame=frame)
+            elif out_of_range:
+                with pytest.raises(ValueError, match="pass linear_depth=True"):
+                    p.run(texture, projection, linear_depth=linear, frame=frame)
+            else:
+                assert p.run(texture, projection, linear_depth=linear, frame=frame) is p.visibility
+                v = p.read()
+                assert v.shape == (p.size[1], p.size[0]) and np.isfinite(v).all() and 0 <= v.min() and v.max() <= 1
+                p.run(single, projection, linear_depth=linear, frame=frame)        # MSAA of equal samples
+                assert p.read().tobytes() == v.tobytes()
+                with lsao_gl.LSAOPass(ctx, p.size, settings=p.settings, shaders=library) as fresh:
+                    fresh.run(single, projection, linear_depth=linear, frame=frame)
+                    assert fresh.read().tobytes() == v.tobytes()               # an updated pass is a fresh one
+                strength = p.settings.strength
+                p.update(strength=1.0)
+                if strength != 1.0:
+                    with pytest.raises(RuntimeError, match="run\\(\\) first"):
+                        p.read()
+                p.run(single, projection, linear_depth=linear, frame=frame)
+                assert np.abs(p.read().astype(np.float64) ** strength - v).max() <= 1e-6
+            # then an update or a resize, drawn
+            if data.draw(st.booleans(), "resize"):
+                p.resize((data.draw(st.integers(1, 20), "new width"), data.draw(st.integers(1, 14), "new height")))
+            else:
+                p.update(**{k: data.draw(choice[k], k) for k in data.draw(
+                    st.sets(st.sampled_from(sorted(choice)), min_size=1, max_size=3), "changed")})
+    for t in made:
+        if glstate.alive(t):
+            t.release()
