@@ -13,7 +13,7 @@ THICKNESS_MODES = ("absolute", "relative")
 MAX_DIRECTIONS = 64
 WHOLE_LINES = 8192    # a segment_length no line exceeds (the size limit): one invocation per line
 INTERLEAVES = (1, 2, 4)
-RESOLUTIONS = (1.0, 0.5)
+RESOLUTIONS = (1.0, 0.5, 0.25)
 MAX_STRENGTH = 8.0
 # The fields that take one of a few names (the CLI and the viewer offer these).
 SETTING_CHOICES = {"falloff": FALLOFFS, "estimator": ESTIMATORS, "occluders": OCCLUDER_MODES,
