@@ -415,6 +415,12 @@ class ComputePass(abc.ABC):
     def _bind_output(self) -> None:
         self.visibility.bind_to_image(IMAGE_UNITS["OUTPUT"], read=False, write=True)
 
+    def _pixel_groups(self) -> tuple:
+        """8 x 8 workgroups over the output, in grid order: the per-pixel stages' work is even
+        (a sky pixel only stores), and the scrambled order's per-invocation integer divisions cost
+        llvmpipe more than it balances there (a third of the upsample's time)."""
+        return ((self.size[0] + 7) // 8, (self.size[1] + 7) // 8)
+
     def _tile_groups(self) -> tuple:
         return (((self.size[0] + 7) // 8) * ((self.size[1] + 7) // 8),)
 

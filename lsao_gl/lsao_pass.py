@@ -203,6 +203,7 @@ class LSAOPass(ComputePass):
         if s.multi_bounce:
             self.multi_bounce = self._output_texture(4)
         self._normals_from_depth = self._counters = None      # allocated on the first run that needs them
+        self._rotation = None
         self.reduced = None
         """At a ``resolution`` below 1: the pass of the reduced size and the stages around it
         (:class:`lsao_gl.reduced.ReducedResolution`); its line layout is that pass's."""
@@ -247,6 +248,7 @@ class LSAOPass(ComputePass):
         (see frame_rotation)."""
         if self.reduced is not None:
             self.reduced.inner._set_rotation(rotation)
+            self._rotation = rotation
             return
         if rotation == self._rotation:
             return
@@ -441,7 +443,7 @@ class LSAOPass(ComputePass):
                 self._lines_block.write(self._lines_bytes(s, band))
             self._stage("sweep", sweep, ((self.segments.count + 63) // 64,))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
-            self._stage("gather", gather, self._tile_groups())
+            self._stage("gather", gather, self._pixel_groups())
             if banded:      # the next band's sweep overwrites the records this gather reads
                 self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         if banded:
@@ -456,7 +458,7 @@ class LSAOPass(ComputePass):
             self._bind_output()
             if self.bent_normals is not None:
                 self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)
-            self._stage("reconstruct", reconstruct, self._tile_groups())
+            self._stage("reconstruct", reconstruct, self._pixel_groups())
 
     def _lighting(self, source: int, normals) -> None:
         s = self.settings
@@ -482,7 +484,7 @@ class LSAOPass(ComputePass):
             if source == APP_NORMALS:
                 self._bind_normals(program, normals)
         try:
-            self._stage("lighting", program, self._tile_groups())
+            self._stage("lighting", program, self._pixel_groups())
         finally:
             for unit in ("ALBEDO", "ROUGHNESS"):
                 self._sampler.clear(TEXTURE_UNITS[unit])

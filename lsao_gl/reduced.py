@@ -127,4 +127,4 @@ class ReducedResolution:
         outer._bind_output()
         outer._set(up, {"u_low_output_size": inner.size,
                         "u_low_guard": inner.guard_band})
-        outer._stage("upsample", up, outer._tile_groups())
+        outer._stage("upsample", up, outer._pixel_groups())

@@ -3,7 +3,7 @@
 // of its sub-image, weighted by distance and depth agreement. AO out: V = 1 - sum of occlusion / sum of measure over the orientations
 // (the measure is 1 for the paper and horizon estimators: V = 1 - mean obscurance).
 #version 430
-layout(local_size_x = 64) in;   // one 8x8 tile per workgroup
+layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/lines.glsl"
 
 layout(std430, binding = BINDING_RECORDS) readonly buffer Records { Record records[]; };
@@ -30,11 +30,7 @@ void store_bent(ivec2 pixel, vec3 b, float v) { imageStore(u_bent_normals, pixel
 #endif
 
 void main() {
-    int tiles_x = (u_output_size.x + 7) / 8;
-    int tile = scrambled_group();
-    if (tile < 0) return;
-    ivec2 pixel = ivec2(tile % tiles_x, tile / tiles_x) * 8
-                + ivec2(gl_LocalInvocationID.x % 8u, gl_LocalInvocationID.x / 8u);
+    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(pixel, u_output_size))) return;
     if (pixel.y < u_gather_rows.x || pixel.y >= u_gather_rows.y) return;    // another band's
     ivec2 texel = pixel + u_guard;

@@ -14,7 +14,7 @@
 // NORMALS             1 the app's normal texture, 2 reconstructed from depth (normals.comp)
 // BENT_NORMALS        1: the bent-normal output exists (its w is V)
 #version 430
-layout(local_size_x = 64) in;
+layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/view.glsl"
 
 layout(r32f, binding = IMAGE_OUTPUT) uniform image2D u_visibility;
@@ -72,11 +72,7 @@ float specular_occlusion(float v, vec3 bent, vec3 n, vec3 e, float roughness) {
 }
 
 void main() {
-    int tiles_x = (u_output_size.x + 7) / 8;
-    int tile = scrambled_group();
-    if (tile < 0) return;
-    ivec2 pixel = ivec2(tile % tiles_x, tile / tiles_x) * 8
-                + ivec2(gl_LocalInvocationID.x % 8u, gl_LocalInvocationID.x / 8u);
+    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(pixel, u_output_size))) return;
     ivec2 texel = pixel + u_guard;
     float v = imageLoad(u_visibility, pixel).r;

@@ -8,7 +8,7 @@
 //
 // NORMALS    0 none (depth only), 1 the app's normal texture, 2 reconstructed from depth
 #version 430
-layout(local_size_x = 64) in;   // one 8x8 tile per workgroup
+layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/lines.glsl"
 
 // (n, V) per pixel from the gather: its unit normal (0 without normals) and its own set's V.
@@ -24,11 +24,7 @@ vec3 bent_at(ivec2 pixel) { return unmerged_bent[pixel.y * u_output_size.x + pix
 vec4 unmerged_at(ivec2 pixel) { return imageLoad(u_unmerged, pixel); }
 
 void main() {
-    int tiles_x = (u_output_size.x + 7) / 8;
-    int tile = scrambled_group();
-    if (tile < 0) return;
-    ivec2 pixel = ivec2(tile % tiles_x, tile / tiles_x) * 8
-                + ivec2(gl_LocalInvocationID.x % 8u, gl_LocalInvocationID.x / 8u);
+    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(pixel, u_output_size))) return;
     ivec2 texel = pixel + u_guard;
     float z = fetch_z(texel);

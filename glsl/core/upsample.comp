@@ -7,7 +7,7 @@
 //
 // NORMALS    0 none, 1 the app's normal texture, 2 the buffer of normals from depth
 #version 430
-layout(local_size_x = 64) in;   // one 8x8 tile per workgroup
+layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/view.glsl"
 
 #include "core/normals.glsl"
@@ -40,11 +40,7 @@ const float FALLBACK = 1.0e-6;
 float low_visibility(ivec2 low) { return imageLoad(u_low_visibility, low - u_low_guard).r; }
 
 void main() {
-    int tiles_x = (u_output_size.x + 7) / 8;
-    int tile = scrambled_group();
-    if (tile < 0) return;
-    ivec2 pixel = ivec2(tile % tiles_x, tile / tiles_x) * 8
-                + ivec2(gl_LocalInvocationID.x % 8u, gl_LocalInvocationID.x / 8u);
+    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(pixel, u_output_size))) return;
     ivec2 texel = pixel + u_guard;
     float z = fetch_z(texel);
