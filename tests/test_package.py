@@ -1,6 +1,7 @@
 """The package's shape: the core imports moderngl and numpy only, each optional part names its
 extra when missing, and the host/GPU contract (settings roles, uniform blocks, strict uniforms)."""
 import dataclasses
+import os
 import subprocess
 import sys
 
@@ -44,7 +45,83 @@ def test_missing_extra_is_named(module, extra):
     result = _python(f"import sys\nsys.modules['trimesh'] = None\nimport {module}")
     assert result.returncode != 0
     last = result.stderr.strip().splitlines()[-1]
-    assert f"needs the [{extra}] extra" in last and "trimesh" in last and f"lsao_gl[{extra}]" in last
+    assert f"needs the [{extra}] extra" in last and "trimesh" in last
+    # a command that works from the clone: the package is not on PyPI ('lsao_gl[app]' was the hint)
+    assert f"lsao_gl[{extra}]" not in last and f" -m pip install " in last and f"[{extra}]'" in last
+    assert last.endswith(f"-m pip install -e '{ROOT}[{extra}]'")      # this editable install's clone
+
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(lsao_gl.__file__)))
+BIN = os.path.dirname(sys.executable)
+# the part each extra installs: its modules must all import with that extra alone
+PARTS = {"app": "lsao_gl.render", "viewer": "lsao_gl.viewer", "bench": "lsao_gl.bench"}
+
+
+def _without(tmp_path, extra, *argv, script="lsao"):
+    """Run a console script with every optional module outside ``extra`` unimportable, as in an
+    environment where only that extra was installed (None: the core alone). A sitecustomize.py
+    on PYTHONPATH blocks them before lsao_gl starts; nothing is uninstalled."""
+    kept = set(EXTRAS[extra]) if extra else set()
+    blocked = sorted(set(OPTIONAL) - kept)
+    (tmp_path / "sitecustomize.py").write_text(f"import sys\nfor m in {blocked!r}: sys.modules[m] = None\n")
+    env = dict(os.environ, PYTHONPATH=str(tmp_path))
+    program = os.path.join(BIN, script)
+    if not os.path.exists(program):      # not run from the venv: the entry points' functions
+        entry = "main" if script == "lsao" else "view"
+        command = [sys.executable, "-c", f"import sys; from lsao_gl.cli import {entry}; sys.exit({entry}())"]
+    else:
+        command = [program]
+    return subprocess.run([*command, *argv], capture_output=True, text=True, timeout=180, cwd=tmp_path, env=env)
+
+
+def _needs(run, command, extra):
+    """``run`` failed in one line saying that ``command`` needs ``extra`` and how to install it."""
+    assert run.returncode == 2 and run.stdout == "" and run.stderr.count("\n") == 1, (run.stdout, run.stderr)
+    assert run.stderr.startswith(f"{command}: error: {command} needs the [{extra}] extra (missing: "), run.stderr
+    assert run.stderr.rstrip().endswith(f"-m pip install -e '{ROOT}[{extra}]'"), run.stderr
+
+
+@pytest.mark.parametrize("extra", ["app", "viewer", "bench", None])
+def test_each_extra_alone_runs_what_it_gives(tmp_path, extra):
+    # Each extra alone gives what the README says: [app] `lsao render`, [viewer] `lsao-view`,
+    # [bench] `lsao bench`. `lsao render` used to need [bench] too (lsao_gl.cli imported every
+    # command's module), and so did `lsao render --help`.
+    gives = {"app": {"render"}, "viewer": {"render", "view"}, "bench": {"render", "bench"}, None: set()}[extra]
+    listing = _without(tmp_path, extra, "--help")
+    assert listing.returncode == 0, listing.stderr
+    text = " ".join(listing.stdout.split())
+    for command, needed in (("render", "app"), ("bench", "bench")):
+        line = text.split(f" {command} ", 1)[1]
+        assert (f"(extra [{needed}])" in line) == (command in gives), text
+        assert (f"(needs the [{needed}] extra, not installed: " in line) == (command not in gives), text
+    assert "lsao-view [SCENE]" in text and ("(extra [viewer])" in text) == ("view" in gives), text
+    if "render" in gives:
+        run = _without(tmp_path, extra, "render", "--demo", "--size", "48x32", "--quiet", "--out", "x.png")
+        assert run.returncode == 0 and (tmp_path / "x.png").stat().st_size > 0, run.stderr
+    else:
+        _needs(_without(tmp_path, extra, "render", "--demo", "--out", "x.png"), "lsao render", "app")
+        _needs(_without(tmp_path, extra, "render", "--help"), "lsao render", "app")
+    if "bench" in gives:
+        run = _without(tmp_path, extra, "bench", "--help")
+        assert run.returncode == 0 and "accuracy" in run.stdout, run.stderr
+    else:
+        _needs(_without(tmp_path, extra, "bench", "--quick"), "lsao bench", "bench")
+    if "view" in gives:
+        run = _without(tmp_path, extra, "--help", script="lsao-view")
+        assert run.returncode == 0 and "--screenshot-dir" in run.stdout, run.stderr
+    else:
+        _needs(_without(tmp_path, extra, script="lsao-view"), "lsao-view", "viewer")
+    version = _without(tmp_path, extra, "--version")
+    assert version.returncode == 0 and version.stdout.strip() == f"lsao_gl {lsao_gl.__version__}"
+    if extra is not None:
+        # every module of the extra's part imports with that extra alone (not only the commands' own)
+        code = (f"import importlib, pkgutil, {PARTS[extra]} as part\n"
+                "for info in pkgutil.walk_packages(part.__path__, part.__name__ + '.'):\n"
+                "    importlib.import_module(info.name)\nprint('ok')")
+        (tmp_path / "walk.py").write_text(code)
+        run = subprocess.run([sys.executable, str(tmp_path / "walk.py")], capture_output=True, text=True,
+                             timeout=180, env=dict(os.environ, PYTHONPATH=str(tmp_path)))
+        assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]
 
 
 def test_cli_without_its_extra_says_so_in_one_line():

@@ -22,6 +22,7 @@ import numpy as np
 
 from lsao_gl import suggest_radius
 from lsao_gl.cli import OneLineParser, with_negative_values
+from lsao_gl.extras import install_hint
 from lsao_gl.render.cli import size_argument
 from lsao_gl.render.image_io import save_image
 from lsao_gl.render.renderer import COLOUR_MODES, MODES, Renderer, stages_for
@@ -76,7 +77,7 @@ class Viewer:
         try:
             import glfw
         except ImportError:
-            raise RuntimeError("lsao-view needs glfw: pip install 'lsao_gl[viewer]'") from None
+            raise RuntimeError(f"lsao-view needs glfw: {install_hint('viewer')}") from None
 
         self.glfw = glfw
         if not glfw.init():

@@ -58,9 +58,9 @@ def _sizes(text: str) -> tuple:
     return sizes
 
 
-def add_parser(sub) -> None:
-    """The ``bench`` subcommand of ``lsao``."""
-    b = sub.add_parser("bench", help="benchmarks: per-stage timings, or (bench accuracy) error against time")
+def add_parser(sub, help: str) -> None:
+    """The ``bench`` subcommand of ``lsao`` (``help``: its line in ``lsao --help``)."""
+    b = sub.add_parser("bench", help=help)
     b.add_argument("what", nargs="?", choices=("timing", "accuracy", "stability", "spokes", "lighting", "gpu"), default="timing",
                    help="timing (default): stages, resolutions, radius, sky; gpu: every compared method's frame "
                         "time at 1920x1080 and 3840x2160 (timer queries read a frame later; writes docs/gpu.md); "
@@ -79,4 +79,4 @@ def add_parser(sub) -> None:
     b.add_argument("--sizes", type=_sizes, default=None, help="bench gpu: resolutions, e.g. 1920x1080,3840x2160")
     b.add_argument("--frames", type=int, default=30, help="bench gpu: timed frames per method (default 30)")
 
-    b.set_defaults(run=run)
+    b.set_defaults(run=run, parser=b)

@@ -260,10 +260,10 @@ def exr_depth(view_z: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(z) & (z > 0), z, np.inf).astype(np.float32)
 
 
-def add_parser(sub) -> None:
-    """The ``render`` subcommand of ``lsao``."""
+def add_parser(sub, help: str) -> None:
+    """The ``render`` subcommand of ``lsao`` (``help``: its line in ``lsao --help``)."""
     r = sub.add_parser(
-        "render", help="render a scene (OBJ, glTF/GLB, PLY, STL) with AO to PNG and/or EXR",
+        "render", help=help,
         description=f"Render SCENE (or the built-in courtyard demo) headless. Colour modes ({', '.join(COLOUR_MODES)}) "
                     "are rendered in linear float: EXR files hold linear radiance as float R, G, B plus the float "
                     "AO; PNG files hold the image sRGB-encoded. The data views "
