@@ -4,6 +4,7 @@ import os
 import subprocess
 import sys
 import warnings
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -356,3 +357,52 @@ def test_bench_spokes_quick(tmp_path, ctx, capsys):
 def printed_summary(capsys, out) -> bool:
     printed, errors = capsys.readouterr()
     return errors == "" and printed.startswith(f"wrote {out}: ") and "|" not in printed
+
+
+def test_sizes_near_the_limit_shrink_the_automatic_guard_band(tmp_path, ctx, capsys):
+    # --size 8190x24: the automatic guard band (10 % of the smaller side: 2 texels) would make
+    # the pass's depth input 8194 texels wide. It used to fail after the scene, the context and
+    # the upload ("input size (8194, 28) exceeds 8192 texels per side", naming no option); the
+    # band now shrinks to fit and one warning line says so. (7000x7000 is the same case.)
+    out = tmp_path / "wide.png"
+    assert cli.main(["render", "--size", "8190x24", "--quiet", "--out", str(out)]) == 0
+    printed, errors = capsys.readouterr()
+    assert errors == ("lsao render: warning: --size 8190x24: the automatic guard band is 1 texel per side, not 2 "
+                      "(10% of the smaller side), so that the depth input fits 8192 texels per side (--guard-band "
+                      "sets it)\n")
+    image = np.asarray(Image.open(out))
+    assert image.shape == (24, 8190, 3) and image.std() > 1.0
+    from lsao_gl.render import cli as render_cli
+    for size, band in (("7000x7000", 596), ("8192x8192", 0), ("960x540", 54)):
+        args = SimpleNamespace(size=render_cli.size_argument(size), guard_band=None)
+        assert render_cli.guard_band(args)[0] == band
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--size", "8000x40", "--guard-band", "100"],
+     "--guard-band 100 with --size 8000x40 makes the depth input 8200x240, beyond 8192 texels per side: "
+     "give a --guard-band of at most 96, or a smaller --size"),
+    (["--size", "8192x10", "--guard-band", "1"], "--guard-band 1 with --size 8192x10"),
+])
+def test_a_guard_band_that_does_not_fit_names_both_options(tmp_path, capsys, monkeypatch, extra, words):
+    from lsao_gl.render import cli as render_cli
+    monkeypatch.setattr(render_cli, "_load", lambda *a: pytest.fail("loaded a scene"))
+    monkeypatch.chdir(tmp_path)
+    err = _one_line_error(["render", "--out", "a.png", *extra], capsys)
+    assert err.startswith("lsao render: error: " + words) and "'lsao render --help'" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv, prog, unknown", [
+    (["render", "--msaa", "4", "--out", "a.png"], "lsao render", "--msaa"),
+    (["render", "--demo", "--out", "a.png", "--msaa", "--colour=red"], "lsao render", "--msaa --colour=red"),
+    (["bench", "--msaa"], "lsao bench", "--msaa"),
+])
+def test_unknown_options_name_their_command(tmp_path, capsys, monkeypatch, argv, prog, unknown):
+    # used to say "lsao: error: unrecognized arguments" and point to `lsao --help`, which does not
+    # list the command's options
+    from lsao_gl.render import cli as render_cli
+    monkeypatch.setattr(render_cli, "_load", lambda *a: pytest.fail("loaded a scene"))
+    monkeypatch.chdir(tmp_path)
+    err = _one_line_error(argv, capsys)
+    assert err == f"{prog}: error: unrecognized arguments: {unknown} (see '{prog} --help')"

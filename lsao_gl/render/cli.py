@@ -9,15 +9,16 @@ import argparse
 import dataclasses
 import math
 import os
+import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ..constants import MAX_SIZE
 from ..settings import PRESETS, SETTING_CHOICES, Settings
 from .renderer import COLOUR_MODES, MODES
 
-MAX_SIZE = 8192
 GUARD_FRACTION = 0.1   # the default guard band: this fraction of the image's smaller side
 
 
@@ -93,7 +94,8 @@ def output_problem(path: Path) -> str | None:
 _DERIVED_DEFAULTS = {
     "radius": "6%% of the diagonal of the objects the camera frames (flat horizontal parts such as a "
               "ground plane left out)",
-    "guard_band": f"{100 * GUARD_FRACTION:.0f}%% of the image's smaller side",
+    "guard_band": f"{100 * GUARD_FRACTION:.0f}%% of the image's smaller side, less where the image plus the band "
+                  f"on each side would exceed {MAX_SIZE} texels (a warning says so)",
 }
 
 
@@ -133,6 +135,19 @@ def settings_from(args, **derived) -> Settings:
     return Settings.preset(args.preset, **fields) if args.preset else Settings(**fields)
 
 
+def guard_band(args) -> tuple:
+    """(the guard band in texels per side, the automatic one before it was shrunk or None). The
+    pass's depth input is the image plus the band on each side and must fit MAX_SIZE texels per
+    side: the automatic band (GUARD_FRACTION of the smaller side) shrinks to fit, so that every
+    --size the help allows renders (7000x7000 used to fail after seconds of work)."""
+    if args.guard_band is not None:
+        return args.guard_band, None
+    w, h = args.size
+    wanted = round(GUARD_FRACTION * min(w, h))
+    fits = (MAX_SIZE - max(w, h)) // 2
+    return (wanted, None) if wanted <= fits else (fits, wanted)
+
+
 def _problem(args) -> str | None:
     """The first contradiction or unusable argument, or None."""
     if args.demo and args.scene is not None:
@@ -154,12 +169,15 @@ def _problem(args) -> str | None:
         settings_from(args, radius=1.0, guard_band=0)
     except (ValueError, TypeError) as exc:
         return str(exc)
+    w, h = args.size
+    if args.guard_band is not None and max(w, h) + 2 * args.guard_band > MAX_SIZE:
+        g, fits = args.guard_band, (MAX_SIZE - max(w, h)) // 2
+        return (f"--guard-band {g} with --size {w}x{h} makes the depth input {w + 2 * g}x{h + 2 * g}, beyond "
+                f"{MAX_SIZE} texels per side: give a --guard-band of at most {fits}, or a smaller --size")
     return None
 
 
 def _load(args, progress):
-    import sys
-
     from . import courtyard, load_scene
 
     if args.scene is None:
@@ -185,6 +203,12 @@ def render(args) -> int:
     problem = _problem(args)
     if problem:
         args.parser.error(problem)
+    guard, wanted = guard_band(args)
+    if wanted is not None:
+        w, h = args.size
+        print(f"lsao render: warning: --size {w}x{h}: the automatic guard band is {guard} texel{'' if guard == 1 else 's'} per side, not "
+              f"{wanted} ({100 * GUARD_FRACTION:.0f}% of the smaller side), so that the depth input fits {MAX_SIZE} "
+              "texels per side (--guard-band sets it)", file=sys.stderr)
     from tqdm import tqdm
 
     # One step per stage, named while it runs; planned: scene, context, upload, G-buffer, AO,
@@ -219,7 +243,7 @@ def _render(args, progress) -> int:
     progress("creating the GL context")
     ctx = create_context()
     progress(f"uploading {scene.triangle_count} triangles")
-    guard = round(GUARD_FRACTION * min(w, h)) if args.guard_band is None else args.guard_band
+    guard = guard_band(args)[0]
     radius = scene.default_radius if args.radius is None else args.radius
     settings = settings_from(args, radius=radius, guard_band=guard)
     renderer = Renderer(ctx, scene, args.size, settings=settings, use_normals=not args.no_normals)
