@@ -8,11 +8,13 @@ import glfw
 import numpy as np
 import trimesh
 
-from lsao_gl.viewer.app import Viewer
+from lsao_gl.viewer.app import Viewer, arguments
 
 out = Path(sys.argv[1])
 facts = {}
-v = Viewer(None, (320, 200), visible=True, screenshot_dir=out, accumulate_frames=4)   # 64 by default: kept short
+args = arguments(["--screenshot-dir", str(out / "shots" / "deep")])     # not there yet: made by key C
+v = Viewer(None, (320, 200), visible=True, screenshot_dir=args.screenshot_dir, accumulate_frames=4)   # 64 by default
+facts["help_lines"] = v._status()[0]
 v.frame()
 facts["first_frame"] = v.frames_drawn
 press = lambda key: v._on_key(v.window, key, 0, glfw.PRESS, 0)
@@ -69,7 +71,12 @@ def overlay_box():
 v.mode = "lit_no_ao"             # no AO: the frame without the overlay is the same frame (nothing accumulates)
 facts["overlay_after_resize"] = overlay_box()
 v.mode = "lit"
-facts["screenshots"] = [str(p) for p in v.screenshot()]
+press(glfw.KEY_C)
+facts["screenshots"] = [str(p) for p in v.screenshots]
+facts["screenshot_message"] = v.message
+v.screenshot_dir = out / "bad.obj" / "below_a_file"     # cannot be made: a message, not a crash
+(out / "bad.obj").write_text("v 0 0 0\nf 1 2 3\n")
+facts["screenshot_refused"] = [v.screenshot(), v.message]
 from lsao_gl.render.image_io import load_exr, load_png, srgb_decode  # noqa: E402
 shot_exr, shot_png = load_exr(facts["screenshots"][1]), load_png(facts["screenshots"][0])
 linear = np.stack([shot_exr[c] for c in "RGB"], -1)

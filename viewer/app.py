@@ -9,10 +9,12 @@ frame being drawn otherwise.
 """
 from __future__ import annotations
 
+import argparse
 import math
 import signal
 import socket
 import sys
+import textwrap
 import threading
 import time
 from pathlib import Path
@@ -23,7 +25,7 @@ import numpy as np
 from lsao_gl import suggest_radius
 from lsao_gl.cli import OneLineParser, with_negative_values
 from lsao_gl.extras import install_hint
-from lsao_gl.render.cli import size_argument
+from lsao_gl.render.cli import folder_problem, size_argument
 from lsao_gl.render.image_io import save_image
 from lsao_gl.render.renderer import COLOUR_MODES, MODES, Renderer, stages_for
 from lsao_gl.render import Camera, SceneError, courtyard, load_scene
@@ -74,6 +76,12 @@ class Viewer:
 
     def __init__(self, scene_path=None, size=(1280, 720), visible: bool = True, screenshot_dir: Path = Path("."),
                  preset: str | None = None, ground: bool = False, accumulate_frames: int = ACCUMULATE_FRAMES) -> None:
+        # The scene first, before any window: one that cannot be loaded at start raises
+        # SceneError (lsao-view exits 2 in one line) instead of a window showing something else.
+        if scene_path is not None:
+            scene, name = load_scene(scene_path), str(scene_path)
+        else:
+            scene, name = courtyard(), "courtyard (built in)"
         try:
             import glfw
         except ImportError:
@@ -101,13 +109,7 @@ class Viewer:
         self.accumulated = 0      # frames of the current still view in the shown AO
         self.accumulate_frames = accumulate_frames
         self._drag, self._last_cursor = None, (0.0, 0.0)
-        scene, name = courtyard(), "courtyard (built in)"
-        if scene_path is not None:
-            try:
-                scene, name = load_scene(scene_path), str(scene_path)
-                self._warn(scene)
-            except SceneError as exc:
-                self._say(str(exc), error=True)
+        self._warn(scene)
         self.scene_name, self.scene, self.ground = name, scene, ground
         scene = self.shown_scene()
         size = self.framebuffer_size()
@@ -154,11 +156,13 @@ class Viewer:
     def invalidate(self) -> None:
         self.dirty = True
 
-    def _say(self, text: str, error: bool = False, warning: bool = False) -> None:
+    def _say(self, text: str, error: bool = False, warning: bool = False, terminal: bool = False) -> None:
         """Show ``text`` in the overlay; errors and warnings also go to the terminal (the overlay
-        may be hidden, or the window never seen)."""
+        may be hidden, or the window never seen), other news when ``terminal`` is set."""
         if error or warning:
             print(f"lsao-view: {'error' if error else 'warning'}: {text}", file=sys.stderr, flush=True)
+        elif terminal:
+            print(f"lsao-view: {text}", flush=True)
         colour = (255, 110, 90) if error else (255, 200, 90) if warning else (160, 230, 160)
         self.message, self.message_colour = text, colour
         self.dirty = True
@@ -208,10 +212,14 @@ class Viewer:
         self._say(f"radius {radius:.3g} from the view")
 
     def screenshot(self) -> list:
-        """Write the current view as PNG and EXR, rendered again into the renderer's float
-        target: the EXR holds linear radiance (and the float AO), the PNG the same image
-        sRGB-encoded (debug views: their values as they are)."""
-        stem = self.screenshot_dir / f"lsao_{time.strftime('%Y%m%d_%H%M%S')}_{len(self.screenshots)}"
+        """Write the current view as PNG and EXR into :attr:`screenshot_dir` (made if missing),
+        rendered again into the renderer's float target: the EXR holds linear radiance (and the
+        float AO), the PNG the same image sRGB-encoded (debug views: their values as they are).
+        Says where they went, in the overlay and on the terminal (they used to land silently in
+        the current folder); a folder that cannot be written is a message, not a crash. Returns
+        the paths written ([] on failure)."""
+        folder = self.screenshot_dir.resolve()
+        stem = folder / f"lsao_{time.strftime('%Y%m%d_%H%M%S')}_{len(self.screenshots)}"
         self.renderer.render(self.camera, self.mode, frame=self.accumulated)   # one more frame of the mean
         self.accumulated += 1
         image = self.renderer.read()
@@ -220,10 +228,15 @@ class Viewer:
             mean = self.renderer.accumulation
             channels["AO"] = np.frombuffer(mean.mean.read(), np.float32).reshape(mean.size[1], mean.size[0]).copy()
         paths = [stem.with_suffix(".png"), stem.with_suffix(".exr")]
-        for path in paths:
-            save_image(path, channels, srgb=self.mode in COLOUR_MODES)
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            for path in paths:
+                save_image(path, channels, srgb=self.mode in COLOUR_MODES)
+        except OSError as exc:
+            self._say(f"screenshot not saved in {folder}: {exc.strerror or exc}", error=True)
+            return []
         self.screenshots += paths
-        self._say(f"saved {paths[0].name} and {paths[1].name}")
+        self._say(f"saved {paths[0]} and {paths[1].name}", terminal=True)
         return paths
 
     # ---- drawing -----------------------------------------------------------------------------
@@ -240,8 +253,8 @@ class Viewer:
                  + "  ".join(f"{k} {v:.1f}" for k, v in r.timings.items())]
         colours = [(255, 255, 255)] * 3
         if self.show_help:
-            lines += HELP
-            colours += [(200, 200, 200)] * len(HELP)
+            lines += HELP + [f"C saves into {self.screenshot_dir.resolve()} (--screenshot-dir)"]
+            colours += [(200, 200, 200)] * (len(HELP) + 1)
         if self.message:
             lines.append(self.message)
             colours.append(self.message_colour)
@@ -442,17 +455,41 @@ class _CloseOnSignals:
         self._reader.close()
 
 
-def main(argv=None) -> int:
-    parser = OneLineParser(prog="lsao-view", description=__doc__.split("\n\n")[0])
+# lsao-view --help: plain text (the module's docstring is reST: ``lsao-view`` showed as is),
+# wrapped here because the key list keeps its lines (RawDescriptionHelpFormatter)
+DESCRIPTION = textwrap.fill("An interactive viewer of OBJ, glTF/GLB, PLY and STL scenes with LSAO, in a glfw window. "
+                            "Frames are drawn on demand; a still view accumulates frames of AO, then the viewer "
+                            "sleeps.", 79)
+EPILOG = "\n".join([textwrap.fill("mouse: left drag orbits, right or middle drag pans, the wheel zooms; drop a file on "
+                                  "the window to open it (one that fails to load keeps the current scene)", 79,
+                                  subsequent_indent="  "), "keys:"]
+                   + [textwrap.fill(line, 79, initial_indent="  ", subsequent_indent="    ") for line in HELP])
+
+
+def arguments(argv=None) -> argparse.Namespace:
+    """lsao-view's arguments, each checked: a bad one exits with status 2 in one line."""
+    parser = OneLineParser(prog="lsao-view", description=DESCRIPTION, epilog=EPILOG,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scene", nargs="?", help="OBJ/glTF/GLB/PLY/STL file (default: the built-in courtyard)")
     parser.add_argument("--size", type=size_argument, default=(1280, 720), help="window size WxH (default 1280x720)")
     parser.add_argument("--preset", choices=list(PRESETS), default=None,
                         help="start from lsao_gl.PRESETS[NAME] (default: the Settings defaults)")
     parser.add_argument("--ground", action="store_true", help="start with a ground under the model (key B)")
+    parser.add_argument("--screenshot-dir", type=Path, default=Path("."), metavar="DIR",
+                        help="where key C saves its PNG and EXR (made if missing; default: the current folder)")
     args = parser.parse_args(with_negative_values(sys.argv[1:] if argv is None else argv))
+    problem = folder_problem(args.screenshot_dir)
+    if problem:
+        parser.error(f"--screenshot-dir {args.screenshot_dir}: {problem}")
+    return args
+
+
+def main(argv=None) -> int:
+    args = arguments(argv)
     try:
-        viewer = Viewer(args.scene, args.size, preset=args.preset, ground=args.ground)
-    except (ValueError, RuntimeError) as exc:
+        viewer = Viewer(args.scene, args.size, preset=args.preset, ground=args.ground,
+                        screenshot_dir=args.screenshot_dir)
+    except (ValueError, RuntimeError) as exc:      # SceneError is a ValueError
         print(f"lsao-view: error: {exc}", file=sys.stderr)
         return 2
     try:

@@ -70,21 +70,30 @@ def _out_path(text: str) -> Path:
     return path
 
 
-def output_problem(path: Path) -> str | None:
-    """Why ``path`` cannot be written (checked before any work), or None. Folders that do not
-    exist yet are fine when the nearest existing one is a writable folder."""
-    if path.is_dir():
-        return f"--out {path}: is a folder"
-    folder = path.parent
-    while not folder.exists():
-        folder = folder.parent
-    if not folder.is_dir():
-        return f"--out {path}: {folder} is a file, not a folder"
+def folder_problem(folder: Path) -> str | None:
+    """Why files cannot be written in ``folder`` (checked before any work), or None. A folder
+    that does not exist yet is fine when the nearest existing one is a writable folder (it is
+    made when the first file is written)."""
+    existing = folder
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        return f"{existing} is a file, not a folder"
     try:   # a real probe: os.access says yes to root on a read-only file system
-        with tempfile.TemporaryFile(dir=folder):
+        with tempfile.TemporaryFile(dir=existing):
             pass
     except OSError as exc:
-        return f"--out {path}: cannot write in {folder} ({exc.strerror or exc})"
+        return f"cannot write in {existing} ({exc.strerror or exc})"
+    return None
+
+
+def output_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be written (checked before any work), or None."""
+    if path.is_dir():
+        return f"--out {path}: is a folder"
+    problem = folder_problem(path.parent)
+    if problem:
+        return f"--out {path}: {problem}"
     if path.exists() and not os.access(path, os.W_OK):
         return f"--out {path}: the file exists and is not writable"
     return None
