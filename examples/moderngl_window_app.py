@@ -1,14 +1,20 @@
 """The same drop-in with moderngl-window: a WindowConfig app gains AO through
 lsao_gl.moderngl_window.AOEffect (the lines marked `# + AO`), which keeps its depth target and
-AO pass the size of the window when it is resized. It writes no files.
+AO pass the size of the window when it is resized.
 
     python examples/moderngl_window_app.py                      # a resizable window
     python examples/moderngl_window_app.py --window headless --backend egl --frames 3   # no display
+    python examples/moderngl_window_app.py --window headless --backend egl --frames 1 --out f.png  # and save it
+
+It writes no files unless given --out.
 """
+import sys
+
 import moderngl
 import moderngl_window as mglw
 import numpy as np
 import pyrr
+from PIL import Image
 
 from lsao_gl.moderngl_window import AOEffect  # + AO
 from minimal_app import FRAGMENT, VERTEX, scene_mesh
@@ -24,9 +30,12 @@ class App(mglw.WindowConfig):
     @classmethod
     def add_arguments(cls, parser):
         parser.add_argument("--frames", type=int, default=0, help="close after this many frames (0: run until closed)")
+        parser.add_argument("--out", help="save the last frame to this PNG (needs --frames)")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        if self.argv.out and self.argv.frames <= 0:      # a frame to save must be a last frame
+            sys.exit("moderngl_window_app.py: error: --out saves the last frame: give --frames N too")
         mesh = scene_mesh()
         data = np.hstack([mesh.vertices, mesh.vertex_normals]).astype("f4")
         self.prog = self.ctx.program(vertex_shader=VERTEX, fragment_shader=FRAGMENT)
@@ -54,6 +63,10 @@ class App(mglw.WindowConfig):
         self.vao.render()
         self.frames += 1
         if self.frames == self.argv.frames:
+            if self.argv.out:
+                w, h = self.wnd.fbo.size                 # the frame just drawn, before the buffers swap
+                pixels = np.frombuffer(self.wnd.fbo.read(components=3), np.uint8).reshape(h, w, 3)
+                Image.fromarray(pixels[::-1]).save(self.argv.out)   # GL rows are bottom-up
             self.wnd.close()
 
     def on_resize(self, width, height):

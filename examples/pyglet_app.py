@@ -27,7 +27,7 @@ def arguments(argv):
     p.add_argument("--headless", action="store_true", help="no window system: pyglet's headless EGL backend")
     p.add_argument("--frames", type=int, default=0, help="close after this many frames (0: run until closed)")
     p.add_argument("--size", default="640x400", help="window size WxH (default 640x400)")
-    p.add_argument("--out", help="save the last frame to this PNG")
+    p.add_argument("--out", help="save the last frame to this PNG (needs --frames)")
     p.add_argument("--no-ao", action="store_true", help="the app as it was before")
     args = p.parse_args(argv)
     try:
@@ -35,6 +35,8 @@ def arguments(argv):
         assert len(args.size) == 2 and min(args.size) > 0
     except (ValueError, AssertionError):
         p.error(f"--size: expected WxH such as 640x400, got {args.size!r}")
+    if args.out and args.frames <= 0:     # it was ignored without a word: there is no last frame
+        p.error("--out saves the last frame: give --frames N too")
     return args
 
 

@@ -406,3 +406,34 @@ def test_unknown_options_name_their_command(tmp_path, capsys, monkeypatch, argv,
     monkeypatch.chdir(tmp_path)
     err = _one_line_error(argv, capsys)
     assert err == f"{prog}: error: unrecognized arguments: {unknown} (see '{prog} --help')"
+
+
+@pytest.mark.parametrize("what, module, function", [("accuracy", "lsao_gl.bench.accuracy", "run_accuracy"),
+                                                     ("lighting", "lsao_gl.bench.lighting", "run_lighting"),
+                                                     ("gpu", "lsao_gl.bench.gpu", "run_gpu")])
+def test_bench_reports_default_to_out_not_the_tracked_docs(tmp_path, monkeypatch, capsys, what, module, function):
+    # `lsao bench accuracy` (lighting, gpu) overwrote the tracked docs/accuracy.md of wherever it
+    # ran; without --out they now write out/NAME.md there (make bench names docs/ itself).
+    import importlib
+    from pathlib import Path
+    seen = []
+
+    def report(out, **options):        # the report itself is measured elsewhere: only where it goes
+        seen.append(Path(out))
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text(f"# The {what} report\n\n## A section\n")
+        return "text" if what == "gpu" else 0
+
+    monkeypatch.setattr(importlib.import_module(module), function, report)
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["bench", what]) == 0
+    assert seen == [Path("out") / f"{what}.md"]
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")) == ["out", f"out/{what}.md"]
+    if what == "accuracy":
+        assert capsys.readouterr().out.startswith(f"wrote out/{what}.md: The {what} report, 3 lines, 1 sections")
+
+
+def test_make_bench_names_docs_itself():
+    makefile = open(os.path.join(os.path.dirname(__file__), "..", "Makefile")).read()
+    recipe = makefile.split("\nbench:", 1)[1]
+    assert "lsao bench --out docs/benchmark.md" in recipe and "lsao bench accuracy --out docs/accuracy.md" in recipe

@@ -41,6 +41,28 @@ def test_moderngl_window_app_runs_headless_and_writes_nothing(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_moderngl_window_app_saves_its_last_frame(tmp_path):
+    # The README's moderngl-window command wrote nothing and had no way to: --out saves the last
+    # of --frames frames (as pyglet_app.py's --out does).
+    pytest.importorskip("moderngl_window")
+    from PIL import Image
+    command = [sys.executable, os.path.join(EXAMPLES, "moderngl_window_app.py"), "--window", "headless", "--backend",
+               "egl", "--size", "160x100"]
+    run = subprocess.run([*command, "--frames", "2", "--out", "frame.png"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["frame.png"]
+    image = np.asarray(Image.open(tmp_path / "frame.png")).astype(int)
+    assert image.shape == (100, 160, 3)
+    sky = np.array([153, 178, 204])                      # the app's clear colour (0.6, 0.7, 0.8)
+    assert (np.abs(image[0] - sky).max(axis=-1) <= 1).all()          # the top row is sky: right way up
+    assert (np.abs(image - sky).max(axis=-1) > 8).mean() > 0.3       # and the scene fills the lower part
+    no_frames = subprocess.run([*command, "--out", "frame2.png"], cwd=tmp_path, capture_output=True, text=True,
+                               timeout=120)
+    assert no_frames.returncode != 0 and "--out saves the last frame: give --frames N" in no_frames.stderr
+    assert not (tmp_path / "frame2.png").exists()
+
+
 def test_moderngl_window_app_follows_a_resize(tmp_path):
     pytest.importorskip("moderngl_window")
     script = os.path.join(os.path.dirname(__file__), "mglw_resize.py")

@@ -35,3 +35,12 @@ def test_pyglet_app_gains_ao(tmp_path):
     assert diff.min() >= -1                     # AO never brightens (up to rounding)
     assert (diff > 8).sum() > 50                # and darkens contacts and creases (measured: ~2400 of 16000 pixels)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ao.png", "plain.png"]
+
+
+def test_pyglet_app_out_needs_frames(tmp_path):
+    # --out without --frames ran until the window closed and saved nothing, without a word
+    pytest.importorskip("pyglet")
+    run = subprocess.run([sys.executable, EXAMPLE, "--headless", "--out", "f.png"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and "--out saves the last frame: give --frames N too" in run.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -5,6 +5,11 @@ import contextlib
 import io
 from pathlib import Path
 
+# The reports that always write a file, and where without --out: under out/ of the current
+# folder, never the tracked docs/ (`lsao bench accuracy` used to overwrite docs/accuracy.md).
+# `make bench` names docs/ itself.
+DEFAULT_OUT = {"accuracy": Path("out/accuracy.md"), "lighting": Path("out/lighting.md"), "gpu": Path("out/gpu.md")}
+
 
 def run(args) -> int:
     """Run a report. With --out (always for accuracy) the report goes to the file and the
@@ -13,7 +18,7 @@ def run(args) -> int:
         return _run(args)
     with contextlib.redirect_stdout(io.StringIO()):
         code = _run(args)
-    out = args.out or Path("docs/accuracy.md")
+    out = args.out or DEFAULT_OUT["accuracy"]
     lines = out.read_text().splitlines() if out.exists() else []
     title = next((line.lstrip("# ") for line in lines if line.startswith("# ")), "report")
     sections = [line[3:] for line in lines if line.startswith("## ")]
@@ -33,15 +38,15 @@ def _run(args) -> int:
         return run_spokes(out=args.out, image=image, repeats=args.repeats, quick=args.quick)
     if args.what == "lighting":
         from .lighting import run_lighting
-        return run_lighting(out=args.out or Path("docs/lighting.md"), repeats=args.repeats, quick=args.quick)
+        return run_lighting(out=args.out or DEFAULT_OUT["lighting"], repeats=args.repeats, quick=args.quick)
     if args.what == "gpu":
         from .gpu import SIZES, run_gpu
-        text = run_gpu(out=args.out or Path("docs/gpu.md"), sizes=args.sizes or SIZES, frames=args.frames)
+        text = run_gpu(out=args.out or DEFAULT_OUT["gpu"], sizes=args.sizes or SIZES, frames=args.frames)
         print(text)
         return 0
     if args.what == "accuracy":
         from .accuracy import run_accuracy
-        return run_accuracy(out=args.out or Path("docs/accuracy.md"), repeats=args.repeats, quick=args.quick,
+        return run_accuracy(out=args.out or DEFAULT_OUT["accuracy"], repeats=args.repeats, quick=args.quick,
                             save=args.save_data, load=args.load_data)
     from .benchmark import run_benchmarks
     return run_benchmarks(out=args.out, repeats=args.repeats, quick=args.quick)
@@ -63,14 +68,15 @@ def add_parser(sub, help: str) -> None:
     b = sub.add_parser("bench", help=help)
     b.add_argument("what", nargs="?", choices=("timing", "accuracy", "stability", "spokes", "lighting", "gpu"), default="timing",
                    help="timing (default): stages, resolutions, radius, sky; gpu: every compared method's frame "
-                        "time at 1920x1080 and 3840x2160 (timer queries read a frame later; writes docs/gpu.md); "
+                        "time at 1920x1080 and 3840x2160 (timer queries read a frame later; writes out/gpu.md); "
                         "lighting: the pass's lighting options; accuracy: LSAO vs XeGTAO, HBAO+ and the baselines "
                         "against references, with plots; stability: frame-to-frame change of a moving camera; "
                         "spokes: spoke amplitude, specks and stage times of one direction set against the "
                         "interleaved sets, per preset (with --out, also draws images/spokes_top_down.png beside it)")
     b.add_argument("--out", type=Path, default=None,
                    help="write the report (markdown) here and print only a summary (default: print the report; "
-                        "accuracy writes docs/accuracy.md)")
+                        "accuracy, lighting and gpu write out/accuracy.md, out/lighting.md, out/gpu.md in the current "
+                        "folder; make bench gives --out docs/...)")
     b.add_argument("--repeats", type=int, default=5, help="runs per measurement (default 5)")
     b.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
     b.add_argument("--save-data", type=Path, default=None, help="bench accuracy: keep the measurements here (pickle)")
