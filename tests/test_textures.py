@@ -87,3 +87,33 @@ def test_untextured_scenes_draw_one_range(tmp_path):
     trimesh.creation.box().export(str(tmp_path / "box.obj"))
     scene = load_scene(tmp_path / "box.obj")
     assert scene.textures == () and scene.uvs is None and scene.texture_draws == ((0, len(scene.positions), -1),)
+
+
+def test_faces_without_coordinates_keep_the_texture_of_the_others(ctx, tmp_path):
+    # One material with a map_Kd, a quad with texture coordinates and a quad without: trimesh
+    # dropped the coordinates of the whole mesh, so neither was textured and nothing said so.
+    # The quad with coordinates is drawn checkered, the other in the material's Kd (white).
+    path = write_checker_obj(tmp_path)
+    path.write_text("mtllib quad.mtl\nv -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\n"
+                    "v 1.5 0 -1\nv 3.5 0 -1\nv 3.5 0 1\nv 1.5 0 1\n"
+                    "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\nusemtl checker\n"
+                    "f 1/1/1 4/4/1 3/3/1 2/2/1\nf 5//1 8//1 7//1 6//1\n")
+    scene, albedo, lit, pixel_of = _albedo_from_above(ctx, path, size=(128, 128))   # square: its camera
+    assert len(scene.textures) == 1 and scene.warnings == ()
+    drawn = {t: sum(count for _, count, texture in scene.draws if texture == t) for t in (0, -1)}
+    assert drawn == {0: 6, -1: 6}                       # two triangles textured, two in their colour
+    red, green = _srgb_decode(RED), _srgb_decode(GREEN)
+
+    def cells(corner_a, corner_b):
+        (xa, ya), (xb, yb) = pixel_of(corner_a), pixel_of(corner_b)
+        return albedo[min(ya, yb) + 3:max(ya, yb) - 3, min(xa, xb) + 3:max(xa, xb) - 3].reshape(-1, 3)
+
+    textured, bare = cells((-1, 0, -1), (1, 0, 1)), cells((1.5, 0, -1), (3.5, 0, 1))
+    assert len(textured) > 500 and len(bare) > 500
+    near = lambda values, colour: np.abs(values - colour).max(axis=1) < 0.03
+    # the checker: about half red, half green cells, filtered seams between them (measured at this
+    # scale: 0.46 reddish, 0.40 greenish; 0.56 within 0.03 of a cell's colour)
+    reddish, greenish = textured[:, 0] > 2 * textured[:, 1], textured[:, 1] > 2 * textured[:, 0]
+    assert 0.3 < reddish.mean() < 0.65 and 0.3 < greenish.mean() < 0.65 and (reddish | greenish).mean() > 0.75
+    assert (near(textured, red) | near(textured, green)).mean() > 0.4
+    assert near(bare, (1.0, 1.0, 1.0)).all()                                           # Kd 1 1 1, untextured

@@ -39,6 +39,12 @@ COORDINATE_LIMIT = 1e9
 # The ground of with_ground: a square this many times the objects' larger horizontal extent.
 GROUND_SCALE = 3.0
 
+# The texture coordinate given to an OBJ's faces that have none, in a file where other faces have
+# some: trimesh drops the coordinates of a whole mesh when some of its faces lack them (a textured
+# material was drawn untextured, without a word). No file's coordinates are this far out; such
+# faces are drawn in the material's colour, the others textured.
+NO_UV = -1.0e7
+
 
 @dataclass
 class Scene:
@@ -52,7 +58,9 @@ class Scene:
     at the top (as image files store them); ``uvs`` float32 (3T, 2) their coordinates, (0, 0)
     the image's lower-left corner (OBJ's and trimesh's convention); ``draws`` the vertex ranges
     (first, count, texture index or -1 for none) that cover the triangles in order. A textured
-    triangle's albedo is its colour (the glTF base-colour factor, the OBJ Kd) times the texture."""
+    triangle's albedo is its colour (the glTF base-colour factor, the OBJ Kd) times the texture;
+    a triangle of a textured part without coordinates (NaN in ``from_meshes``' uv) is drawn
+    untextured, in its colour."""
     positions: np.ndarray
     normals: np.ndarray
     colours: np.ndarray
@@ -176,16 +184,23 @@ class Scene:
                                        (len(faces) * 3, 3)))
             used = corners.reshape(-1, 3)
             bounds.append((used.min(axis=0), used.max(axis=0)))
-            texture = -1
-            if uv is not None and image is not None and len(uv) == len(vertices):
-                texture = next((i for i, t in enumerate(textures) if t is image), len(textures))
-                if texture == len(textures):
-                    textures.append(image)
-                uvs.append(np.asarray(uv, np.float64)[faces].reshape(-1, 2))
-            else:
-                uvs.append(np.zeros((len(faces) * 3, 2)))
             first = sum(len(p) for p in pos[:-1])
-            draws.append((first, len(faces) * 3, texture))
+            face_uv = np.asarray(uv, np.float64)[faces] if uv is not None and image is not None and \
+                len(uv) == len(vertices) else None
+            # faces without coordinates (NaN) in a textured part: drawn in the part's colour
+            bare = np.isnan(face_uv).any(axis=(1, 2)) if face_uv is not None else np.ones(len(faces), bool)
+            if bare.all():
+                uvs.append(np.zeros((len(faces) * 3, 2)))
+                draws.append((first, len(faces) * 3, -1))
+                continue
+            texture = next((i for i, t in enumerate(textures) if t is image), len(textures))
+            if texture == len(textures):
+                textures.append(image)
+            face_uv[bare] = 0.0
+            uvs.append(face_uv.reshape(-1, 2))
+            starts = np.concatenate([[0], np.flatnonzero(np.diff(bare)) + 1, [len(faces)]])   # runs of one kind
+            draws += [(first + 3 * int(a), 3 * int(b - a), -1 if bare[a] else texture)
+                      for a, b in zip(starts[:-1], starts[1:])]
         if not pos:
             raise SceneError(source, "the scene has no triangles")
         textured = bool(textures)
@@ -237,7 +252,11 @@ def _texture_of(mesh):
         image = getattr(material, "baseColorTexture", None)
         if image is None:
             image = getattr(material, "image", None)
-        return (np.asarray(uv, np.float64), image) if image is not None else (None, None)
+        if image is None:
+            return None, None
+        uv = np.array(uv, np.float64)
+        uv[(uv == NO_UV).all(axis=1)] = np.nan          # an OBJ face without coordinates (_uv_for_every_face)
+        return uv, image
     except Exception:   # a malformed material: the part is drawn in its colour
         return None, None
 
@@ -329,6 +348,42 @@ def _normalised_obj(text: str) -> str:
     return "\n".join(out) + "\n"
 
 
+# After _normalised_obj (single spaces, absolute indices, a final newline), on the text with a
+# newline in front: a face line whose corners have no texture coordinate (``f 1 2 3``,
+# ``f 1//1 2//2 3//3``: the whole line, and a quick test of its first corner), and one whose
+# first corner has one. Each starts with a literal, which the regular expression engine finds
+# fast (a pattern starting with ``^`` is tried at every character: 4 s on a 1.3M-triangle file).
+_FACE_WITHOUT_UV = re.compile(r"\nf((?: -?\d+(?://-?\d+)?)+) ?(?=\r?\n)")
+_FIRST_CORNER_WITHOUT_UV = re.compile(r"\nf [-\d]+[ \r\n]|\nf [-\d]+//")
+_FACE_WITH_UV = re.compile(r"\nf -?\d+/-?\d")
+_BASE_COLOUR_MAP = re.compile(r"^[ \t]*map_Kd[ \t]", re.M | re.I)
+
+
+def _uv_for_every_face(text: str, folder: Path) -> str:
+    """In a textured OBJ (a material library beside it with a ``map_Kd``) where some faces have
+    texture coordinates and others none, give the others the coordinate NO_UV (one ``vt`` line
+    appended), so that trimesh keeps the coordinates of the faces that have them (it dropped
+    every coordinate of a mesh with a face lacking them, and the texture with them). Other
+    files are returned as they are (a search of each face line, about 1 s for 1.3M triangles,
+    only in textured files)."""
+    padded = "\n" + text
+    if "\nvt " not in padded or not any(_BASE_COLOUR_MAP.search(library.read_text(errors="replace"))
+                                        for library in _libraries(folder, text)):
+        return text
+    if not _FIRST_CORNER_WITHOUT_UV.search(padded) or not _FACE_WITH_UV.search(padded):
+        return text
+    index = padded.count("\nvt ") + 1
+
+    def with_uv(match) -> str:
+        corners = []
+        for corner in match.group(1).split():
+            v, _, vn = corner.partition("//")
+            corners.append(f"{v}/{index}/{vn}" if vn else f"{v}/{index}")
+        return "\nf " + " ".join(corners)
+
+    return _FACE_WITHOUT_UV.sub(with_uv, padded)[1:] + f"vt {NO_UV:.1f} {NO_UV:.1f}\n"
+
+
 def _obj_text(shown: str, data: bytes) -> str:
     """The text of an OBJ file, or SceneError when the bytes are not OBJ text at all."""
     if b"\x00" in data:
@@ -362,7 +417,7 @@ def load_scene(path, progress=None) -> Scene:
         if path.suffix.lower() == ".obj":
             import io
             step(f"reading {path.name}")
-            text = _normalised_obj(_obj_text(shown, path.read_bytes()))
+            text = _uv_for_every_face(_normalised_obj(_obj_text(shown, path.read_bytes())), path.parent)
             notes = _material_warnings(shown, path.parent, text)
             step(f"parsing {path.name}")
             # split_objects: each `o` is its own part, so that a ground plane can be told apart
@@ -437,6 +492,12 @@ def _material_warnings(shown: str, folder: Path, text: str) -> list:
                 found.append(f"{shown}: texture {texture} (in {name}) cannot be read ({problem}): "
                              "the material's base colour is used")
     return found
+
+
+def _libraries(folder: Path, text: str) -> list:
+    """The material libraries an OBJ names that are there."""
+    found = (_beside(folder, name) for name in dict.fromkeys(_MTLLIB.findall(text)))
+    return [library for library in found if library is not None]
 
 
 def _beside(folder: Path, name: str) -> Path | None:
