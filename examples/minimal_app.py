@@ -7,6 +7,7 @@ gains ambient occlusion from lsao_gl. The lines marked `# + AO` are all it takes
 It renders headless (EGL, no window) and writes only the PNG it is given.
 """
 import sys
+from pathlib import Path
 
 import moderngl
 import numpy as np
@@ -88,6 +89,7 @@ def main(out=None, use_ao=True, size=(640, 400)):
     vao.render()
     pixels = np.frombuffer(colour.read(), np.uint8).reshape(size[1], size[0], 4)[::-1, :, :3]
     if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)   # out/app.png on a fresh clone
         Image.fromarray(pixels).save(out)
     if use_ao:
         ao.release()                                         # + AO

@@ -9,6 +9,7 @@ AO pass the size of the window when it is resized.
 It writes no files unless given --out.
 """
 import sys
+from pathlib import Path
 
 import moderngl
 import moderngl_window as mglw
@@ -66,6 +67,7 @@ class App(mglw.WindowConfig):
             if self.argv.out:
                 w, h = self.wnd.fbo.size                 # the frame just drawn, before the buffers swap
                 pixels = np.frombuffer(self.wnd.fbo.read(components=3), np.uint8).reshape(h, w, 3)
+                Path(self.argv.out).parent.mkdir(parents=True, exist_ok=True)   # out/mglw.png on a fresh clone
                 Image.fromarray(pixels[::-1]).save(self.argv.out)   # GL rows are bottom-up
             self.wnd.close()
 

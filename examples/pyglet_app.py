@@ -12,6 +12,7 @@ It writes no files unless given --out.
 import argparse
 import math
 import sys
+from pathlib import Path
 
 import moderngl
 import numpy as np
@@ -139,6 +140,7 @@ def main(argv=None) -> int:
         app.on_draw()                  # (dispatch_event would queue it until the next dispatch_events)
         app.flip()
     if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)   # out/pyglet.png on a fresh clone
         Image.fromarray(app.pixels()).save(args.out)
     app.on_close()
     return 0

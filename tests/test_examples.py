@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from PIL import Image
 
 import lsao_gl
 from lsao_gl.moderngl_window import AOEffect
@@ -45,7 +46,6 @@ def test_moderngl_window_app_saves_its_last_frame(tmp_path):
     # The README's moderngl-window command wrote nothing and had no way to: --out saves the last
     # of --frames frames (as pyglet_app.py's --out does).
     pytest.importorskip("moderngl_window")
-    from PIL import Image
     command = [sys.executable, os.path.join(EXAMPLES, "moderngl_window_app.py"), "--window", "headless", "--backend",
                "egl", "--size", "160x100"]
     run = subprocess.run([*command, "--frames", "2", "--out", "frame.png"], cwd=tmp_path, capture_output=True,
@@ -141,3 +141,27 @@ def test_readme_python_runs(tmp_path, ctx):
         assert run.returncode == 0, block + run.stderr
     assert run.stdout.startswith("(240, 320) ")               # the numpy example's shape, then its darkest V
     assert float(run.stdout.split()[-1]) < 0.9
+
+
+def test_readme_example_commands_save_what_they_say(tmp_path):
+    # The README's example commands, as written (with this interpreter, in a fresh folder: out/
+    # is not there yet), save the image they name. The moderngl-window and pyglet ones used to
+    # write nothing and say nothing of how to; minimal_app.py failed without an out/ folder.
+    import re
+    pytest.importorskip("moderngl_window")
+    pytest.importorskip("pyglet")
+    readme = open(os.path.join(os.path.dirname(__file__), "..", "README.md")).read()
+    commands = [line.split("#")[0].split() for block in re.findall(r"```sh\n(.*?)```", readme, re.S)
+                for line in block.splitlines() if line.startswith(".venv/bin/python examples/")]
+    scripts = sorted(os.path.basename(c[1]) for c in commands)
+    assert scripts == ["minimal_app.py", "moderngl_window_app.py", "pyglet_app.py"], commands
+    for command in commands:
+        args = command[2:]
+        out = args[args.index("--out") + 1] if "--out" in args else args[0]
+        small = [] if "--out" not in args else ["--size", "96x60"]          # minimal_app.py has a fixed size
+        run = subprocess.run([sys.executable, os.path.join(EXAMPLES, os.path.basename(command[1])), *args, *small],
+                             cwd=tmp_path, capture_output=True, text=True, timeout=180)
+        assert run.returncode == 0, (command, run.stderr[-3000:])
+        assert out.startswith("out/") and (tmp_path / out).exists(), (command, run.stderr[-2000:])
+        image = np.asarray(Image.open(tmp_path / out))
+        assert image.shape[2] == 3 and image.std() > 5 and (small == [] or image.shape == (60, 96, 3)), command

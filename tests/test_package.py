@@ -183,3 +183,27 @@ def test_shared_constants_reach_glsl():
     # No shader restates them.
     body = "\n".join(line for line in source.splitlines() if not line.startswith("#define"))
     assert all(text not in body for text in ("e29", "e+29", "0.57735", "0.85", "65536"))
+
+
+def test_readme_set_up_is_true(tmp_path):
+    # The README's set-up: apt lines that work as root (containers, CI: `sudo` is not there) and,
+    # with sudo, as a user, `apt-get update` first; the Python version setup.cfg requires; and
+    # the missing-extra line as lsao prints it (its hint was `pip install 'lsao_gl[app]'`, and
+    # the package is not on PyPI).
+    import configparser
+    import re
+    readme = open(os.path.join(ROOT, "README.md")).read()
+    apt = [line.split("#")[0].strip() for block in re.findall(r"```sh\n(.*?)```", readme, re.S)
+           for line in block.splitlines() if "apt-get" in line.split("#")[0]]
+    assert apt[0] == "apt-get update" and all(line.startswith("apt-get install -y ") for line in apt[1:]), apt
+    assert "as root (a\ncontainer, CI), or with `sudo` in front of each line as a user" in readme
+    config = configparser.ConfigParser()
+    config.read(os.path.join(ROOT, "setup.cfg"))
+    version = config["options"]["python_requires"].strip()
+    assert version.startswith(">=") and f"Python {version[2:]} or newer" in readme
+    assert "lsao_gl[" not in readme
+    shown = next(line for line in readme.splitlines() if line.startswith("lsao bench: error: "))
+    run = _without(tmp_path, "app", "bench")
+    printed = run.stderr.strip().replace(ROOT, "/path/to/clone")
+    same_python = lambda line: re.sub(r"\S+ -m pip", "PYTHON -m pip", line)
+    assert same_python(printed) == same_python(shown), (printed, shown)
