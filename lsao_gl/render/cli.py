@@ -215,7 +215,8 @@ def render(args) -> int:
     guard, wanted = guard_band(args)
     if wanted is not None:
         w, h = args.size
-        print(f"lsao render: warning: --size {w}x{h}: the automatic guard band is {guard} texel{'' if guard == 1 else 's'} per side, not "
+        texels = "texel" if guard == 1 else "texels"
+        print(f"lsao render: warning: --size {w}x{h}: the automatic guard band is {guard} {texels} per side, not "
               f"{wanted} ({100 * GUARD_FRACTION:.0f}% of the smaller side), so that the depth input fits {MAX_SIZE} "
               "texels per side (--guard-band sets it)", file=sys.stderr)
     from tqdm import tqdm
