@@ -1,9 +1,15 @@
-// Reduced resolution, out: each output pixel takes V from the 2 x 2 reduced texels around it,
-// bilinear weights times surface agreement, so that V crosses neither a depth discontinuity nor
-// a crease: a tap counts only where the pixel lies on the tap's tangent plane (within
-// MERGE_PLANE_TOLERANCE of the pixel's view distance) and faces the same way (the
-// reconstruction's normal ramp); without normals, where its depth agrees within the same
-// tolerance.
+// Reduced resolution, out: each output pixel takes V from the 4 x 4 reduced texels around it,
+// weighted by a tent two reduced texels wide times surface agreement, so that V crosses neither
+// a depth discontinuity nor a crease: a tap counts only where the pixel lies on the tap's
+// tangent plane (within MERGE_PLANE_TOLERANCE of the pixel's view distance) and faces the same
+// way (the reconstruction's normal ramp); without normals, where its depth agrees within the
+// same tolerance. The tent is wider than a bilinear one so that a scene moving by a pixel does
+// not flicker at the reduced grid's period (docs/stability.md: bilinear taps flickered 1.2x as
+// much as the full-resolution pass, this tent no more than it).
+//
+// Each tap is two image loads: a workgroup sharing its footprint through shared memory would
+// make it a fraction of one, but llvmpipe runs a barrier as a switch between every invocation's
+// coroutine (7x the stage's time here).
 //
 // NORMALS    0 none, 1 the app's normal texture, 2 the buffer of normals from depth
 #version 430
@@ -18,11 +24,13 @@ layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
 uniform ivec2 u_low_output_size;
 uniform int u_low_guard;
 
-// How far reduced texel `low` (inside the reduced output) is from the pixel's surface (p, n):
-// (p's distance from the texel's tangent plane in units of `tolerance`, 1 - the cosine between
-// their normals). Without normals the planes are z = const: the depth difference.
-vec2 mismatch(ivec2 low, vec3 p, vec3 n, float tolerance) {
-    vec4 plane = imageLoad(u_low_planes, low);
+const float REACH = 2.0;                    // the tent's half-width, in reduced texels
+const float FALLBACK = 1.0e-6;
+
+// How far a tap is from the pixel's surface (p, n): (p's distance from the tap's tangent plane
+// in units of `tolerance`, 1 - the cosine between their normals). Without normals the planes
+// are z = const: the depth difference.
+vec2 mismatch(vec4 plane, vec3 p, vec3 n, float tolerance) {
 #if NORMALS
     return vec2(abs(dot(plane.xyz, p) + plane.w) / tolerance, 1.0 - dot(plane.xyz, n));
 #else
@@ -34,10 +42,6 @@ vec2 mismatch(ivec2 low, vec3 p, vec3 n, float tolerance) {
 float agreement(vec2 m) {
     return max(0.0, 1.0 - m.x) * smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, 1.0 - m.y);
 }
-
-const float FALLBACK = 1.0e-6;
-
-float low_visibility(ivec2 low) { return imageLoad(u_low_visibility, low - u_low_guard).r; }
 
 void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
@@ -57,17 +61,17 @@ void main() {
     vec2 f = c - vec2(base);
     // taps past the reduced output repeat its edge (sky taps weigh 0 through their plane)
     ivec2 lo = ivec2(u_low_guard), hi = lo + u_low_output_size - 1;
-    // A pixel that none of the four agree with (the far side of a silhouette whose blocks kept
-    // the near surface, a face narrower than a block) takes the least mismatched of them: the
-    // FALLBACK term, far below any agreeing tap's weight, decides only then.
+    // A pixel that no tap agrees with (the far side of a silhouette whose blocks kept the near
+    // surface, a face narrower than a block) takes the least mismatched of them: the FALLBACK
+    // term, far below any agreeing tap's weight, decides only then.
     float sum = 0.0, weight = 0.0;
-    for (int dy = 0; dy < 2; ++dy) {
-        for (int dx = 0; dx < 2; ++dx) {
+    for (int dy = -1; dy < 3; ++dy) {
+        for (int dx = -1; dx < 3; ++dx) {
             ivec2 low = clamp(base + ivec2(dx, dy), lo, hi);
-            vec2 m = mismatch(low, p, n, tolerance);
-            float fallback = FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI));
-            float w = (dx == 1 ? f.x : 1.0 - f.x) * (dy == 1 ? f.y : 1.0 - f.y) * (agreement(m) + fallback);
-            sum += w * low_visibility(low);
+            vec2 m = mismatch(imageLoad(u_low_planes, low), p, n, tolerance);
+            vec2 tent = max(vec2(0.0), 1.0 - abs(vec2(dx, dy) - f) / REACH);
+            float w = tent.x * tent.y * (agreement(m) + FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI)));
+            sum += w * imageLoad(u_low_visibility, low - u_low_guard).r;
             weight += w;
         }
     }
