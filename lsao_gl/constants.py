@@ -56,8 +56,8 @@ MAX_SIZE = 8192            # texels per side: keeps every fixed-point expression
 # ---- binding points ------------------------------------------------------------------------
 # One table for the host's binds, the shaders' layout qualifiers and the GL state snapshot.
 STORAGE_BINDINGS = {"RECORDS": 0, "ORIENTATIONS": 1, "VIEW_Z": 2, "NORMALS": 3, "AUX": 4, "SEGMENTS": 5,
-                    "CHECKPOINTS": 6, "LOW_Z": 7, "BENT_NORMALS": 8, "COUNTERS": 9,
-                    "LOW_NORMALS": 10, "LOW_PLANES": 11}   # LOW_*: the reduced-resolution pass's input (lsao_gl.reduced)
+                    "CHECKPOINTS": 6, "LOW_Z": 7, "BENT_NORMALS": 8, "COUNTERS": 9}
+                    # LOW_Z: the reduced-resolution pass's view z, written by the downsample (lsao_gl.reduced)
 TEXTURE_UNITS = {"INPUT": 1, "ALBEDO": 2, "ROUGHNESS": 3,   # the app's inputs, read through the pass's sampler
                  "AUX": 4, "AUX2": 5}    # a pass's own intermediate textures (the peers' multi-stage passes)
 IMAGE_UNITS = {"OUTPUT": 0, "BENT_NORMALS": 1, "MULTI_BOUNCE": 2, "SPECULAR": 3,

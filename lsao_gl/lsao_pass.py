@@ -12,7 +12,7 @@ import numpy as np
 
 from . import glstate, layout, segments
 from .compute_pass import ComputePass, check_input_size
-from .reduced import ReducedResolution
+from .reduced import ReducedResolution, reduced_settings
 from .constants import (IMAGE_UNITS, MERGE_KERNELS, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS, WORK_COUNTERS,
                         glsl_float_array)
 from .settings import ESTIMATORS, THICKNESS_MODES, Settings, make_settings
@@ -208,7 +208,11 @@ class LSAOPass(ComputePass):
         """At a ``resolution`` below 1: the pass of the reduced size and the stages around it
         (:class:`lsao_gl.reduced.ReducedResolution`); its line layout is that pass's."""
         if s.resolution != 1.0:
-            self.reduced = ReducedResolution(self)
+            # the same class (and so the same stage variants) at the reduced size, shaders shared
+            self.reduced = ReducedResolution(
+                self, s.reduction, lambda size, guard: type(self)(self.ctx, size, settings=reduced_settings(s, guard),
+                                                                  shaders=self.shaders),
+                normals=s.estimator != "paper")
             self._objects.append(self.reduced)
             return
         w, h = self.size
@@ -326,8 +330,10 @@ class LSAOPass(ComputePass):
             # The last result was computed with the old value (strength too: V^p is applied
             # by the run), so it is not the current settings' result.
             self._stale = self._stale or f"update() changed {', '.join(sorted(changed))} since the last run"
-            if self.reduced is not None:
-                self.reduced.update(new)
+            if self.reduced is not None:     # its layout unchanged: the reduced pass follows
+                inner = self.reduced.inner
+                inner.update(**{k: v for k, v in dataclasses.asdict(reduced_settings(new, inner.guard_band)).items()
+                                if getattr(inner.settings, k) != v})
             elif any("block" in GPU_ROLES[k] for k in changed):   # the Lines block holds some of them
                 with glstate.kept_bindings(self.ctx):
                     self._lines_block.write(self._lines_bytes(new, self.record_bands[0]))

@@ -18,8 +18,8 @@ its own. Its output covers every reduced texel that holds an output pixel.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
+from typing import Callable
 
 import moderngl
 
@@ -42,23 +42,22 @@ def reduced_layout(size, guard_band: int, n: int) -> tuple:
 
 
 class ReducedResolution:
-    """The reduced pass of an :class:`~lsao_gl.LSAOPass` and the stages around it. ``outer``:
-    the full-resolution pass (its input size, view z, normals, frame and output)."""
+    """A pass of the reduced size and the stages around it, for a full-resolution pass
+    ``outer`` (its input size, view z, normals, Frame block and output). ``make_inner(size,
+    guard_band)`` builds the reduced pass (any :class:`~lsao_gl.compute_pass.ComputePass`:
+    LSAO's own, or a peer for a comparison at the same resolution); ``normals``: whether it
+    reads normals (the downsample then gives it the chosen texels' normals as a texture)."""
 
-    def __init__(self, outer) -> None:
-        s = outer.settings
+    def __init__(self, outer, n: int, make_inner: Callable, normals: bool) -> None:
         self.outer = outer
-        self.n = s.reduction
-        size, guard = reduced_layout(outer.size, outer.guard_band, self.n)
-        # the same class (and so the same stage variants) at the reduced size; shaders shared
-        self.inner = type(outer)(outer.ctx, size, settings=reduced_settings(s, guard), shaders=outer.shaders)
+        self.n = n
+        size, guard = reduced_layout(outer.size, outer.guard_band, n)
+        self.inner = make_inner(size, guard)
         iw, ih = outer.input_size
         lw, lh = self.inner.input_size
-        self.ndc_scale = (self.n * lw / iw, self.n * lh / ih)
+        self.ndc_scale = (n * lw / iw, n * lh / ih)
         """How much wider and taller the reduced input's NDC square is (it may reach past the input)."""
-        self._low_normals = None
-        if s.estimator != "paper":
-            self._low_normals = outer.ctx.buffer(reserve=16 * lw * lh)
+        self._low_normals = outer.ctx.texture((lw, lh), 4, dtype="f4") if normals else None
         self._low_planes = outer.ctx.texture((lw, lh), 4, dtype="f4")
 
     def release(self) -> None:
@@ -68,19 +67,11 @@ class ReducedResolution:
                 getattr(self, name).release()
                 setattr(self, name, None)
 
-    def update(self, settings: Settings) -> None:
-        """Follow a change of the outer pass's settings that keeps its layout (radius, ...)."""
-        new = reduced_settings(settings, self.inner.guard_band)
-        changes = {f.name: getattr(new, f.name) for f in dataclasses.fields(new)
-                   if getattr(new, f.name) != getattr(self.inner.settings, f.name)}
-        if changes:
-            self.inner.update(**changes)
-
     def allocated_bytes(self) -> dict:
         sizes = {f"reduced {k}": v for k, v in self.inner.allocated_bytes().items()}
-        if self._low_normals is not None:
-            sizes["reduced normals"] = self._low_normals.size
-        sizes["reduced planes"] = 16 * self._low_planes.width * self._low_planes.height
+        for name, texture in (("normals", self._low_normals), ("planes", self._low_planes)):
+            if texture is not None:
+                sizes[f"reduced {name}"] = 16 * texture.width * texture.height
         return sizes
 
     def compute(self, source: int, normals, projection) -> None:
@@ -93,23 +84,24 @@ class ReducedResolution:
         inner._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_Z"])
         self._low_planes.bind_to_image(IMAGE_UNITS["AUX2"], read=False, write=True)
         if self._low_normals is not None:
-            self._low_normals.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_NORMALS"])
+            self._low_normals.bind_to_image(IMAGE_UNITS["AUX3"], read=False, write=True)
         down = shaders.compute("core/downsample.comp", **normal_switch)
         if source == 1:
             outer._bind_normals(down, normals)
-        down["u_low_input_size"].value = inner.input_size
+        outer._set(down, {"u_low_input_size": inner.input_size})
         lw, lh = inner.input_size
         outer._stage("downsample", down, ((lw + 7) // 8, (lh + 7) // 8))
-        ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+        ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT
+                           | moderngl.TEXTURE_FETCH_BARRIER_BIT)
 
-        inner.profile, inner.count_work = outer.profile, outer.count_work
+        inner.profile = outer.profile
+        if hasattr(inner, "count_work"):
+            inner.count_work = outer.count_work
         inner.timings, inner.dispatches = {}, {}
         inner._frame_block.write(FRAME.pack(inner.frame_values(projection.reframed(*self.ndc_scale))))
         inner._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
         inner._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
-        if self._low_normals is not None:
-            self._low_normals.bind_to_storage_buffer(STORAGE_BINDINGS["NORMALS"])
-        inner._visibility(2 if source else 0, None)
+        inner._compute(self._low_normals)
         for table, values in ((outer.timings, inner.timings), (outer.dispatches, inner.dispatches)):
             for name, value in values.items():
                 table[name] = table.get(name, 0) + value
@@ -125,6 +117,5 @@ class ReducedResolution:
         ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
         inner.visibility.bind_to_image(IMAGE_UNITS["AUX"], read=True, write=False)
         outer._bind_output()
-        outer._set(up, {"u_low_output_size": inner.size,
-                        "u_low_guard": inner.guard_band})
+        outer._set(up, {"u_low_output_size": inner.size, "u_low_guard": inner.guard_band})
         outer._stage("upsample", up, outer._pixel_groups())

@@ -21,7 +21,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/normals.glsl"
 layout(std430, binding = BINDING_LOW_Z) writeonly buffer LowZ { float low_z[]; };
 #if NORMALS
-layout(std430, binding = BINDING_LOW_NORMALS) writeonly buffer LowNormals { vec4 low_normals[]; };
+layout(rgba32f, binding = IMAGE_AUX3) uniform writeonly image2D u_low_normals;   // the reduced pass reads a texture
 #endif
 // Per reduced texel, its tangent plane (n, -n.q) for the upsample's tests: one load there.
 // Without normals the plane z = q.z; sky a plane no point lies near.
@@ -47,7 +47,7 @@ void main() {
     if (is_sky(z)) {
         low_z[index] = z;
 #if NORMALS
-        low_normals[index] = vec4(0.0, 0.0, 1.0, 0.0);
+        imageStore(u_low_normals, low, vec4(0.0, 0.0, 1.0, 0.0));
 #endif
         imageStore(u_low_planes, low, vec4(0.0, 0.0, 0.0, SKY_Z));
         return;
@@ -79,7 +79,7 @@ void main() {
     float zc = abs(facing) > 1.0e-6 ? dot(view_position_at(texel, zs[chosen]) - a, n) / facing : zs[chosen];
     zc = clamp(zc, z_lo, z_hi);
     low_z[index] = zc;
-    low_normals[index] = vec4(n, 0.0);
+    imageStore(u_low_normals, low, vec4(n, 0.0));
     imageStore(u_low_planes, low, vec4(n, -dot(n, view_position(centre, zc))));
 #else
     float zc = on_surface == BLOCK ? from_affine(affine_sum / float(BLOCK)) : zs[chosen];

@@ -24,6 +24,7 @@ import numpy as np
 from ..compute_pass import ComputePass
 from ..constants import IMAGE_UNITS, TEXTURE_UNITS
 from ..projection import Projection
+from ..reduced import ReducedResolution
 from ..shaders import ShaderLibrary
 
 # XeGTAO's quality levels: (slices, steps per side)
@@ -115,6 +116,34 @@ class XeGTAOPass(_PeerPass):
         finally:
             self.sampler.clear(TEXTURE_UNITS["AUX"])
             self.sampler.clear(TEXTURE_UNITS["AUX2"])
+
+
+class ReducedPeer(_PeerPass):
+    """A peer as shipped (``peer``, its arguments ``peer_args``) run at ``resolution`` of the
+    output per axis between LSAO's own downsample and upsample (lsao_gl.reduced): what the
+    peer would give at LSAO's reduced presets' resolution, every stage timed."""
+
+    def __init__(self, ctx: moderngl.Context, size, *, peer=None, resolution: float = 0.5, radius: float = 1.0,
+                 guard_band: int = 0, shaders: ShaderLibrary | None = None, **peer_args) -> None:
+        self._peer, self._peer_args = peer or XeGTAOPass, peer_args
+        self._n = round(1.0 / resolution)
+        super().__init__(ctx, size, radius=radius, guard_band=guard_band, shaders=shaders)
+
+    def _build(self) -> None:
+        self.reduced = ReducedResolution(
+            self, self._n, lambda size, guard: self._peer(self.ctx, size, radius=self.radius, guard_band=guard,
+                                                          shaders=self.shaders, **self._peer_args), normals=True)
+        self._objects.append(self.reduced)
+
+    def allocated_bytes(self) -> dict:
+        return {**super().allocated_bytes(), **self.reduced.allocated_bytes()}
+
+    def frame_values(self, projection) -> dict:
+        self._frame_projection = projection
+        return super().frame_values(projection)
+
+    def _compute(self, normals) -> None:
+        self.reduced.compute(1, normals, self._frame_projection)
 
 
 class HBAOPlusPass(_PeerPass):
