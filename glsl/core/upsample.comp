@@ -1,11 +1,12 @@
-// Reduced resolution, out: each output pixel takes V from the 4 x 4 reduced texels around it,
-// weighted by a tent two reduced texels wide times surface agreement, so that V crosses neither
+// Reduced resolution, out: each output pixel takes V from the reduced texels around it (4 x 4 at
+// half resolution, 2 x 2 at a quarter), weighted by a tent TENT_PIXELS output pixels wide on
+// either side times surface agreement, so that V crosses neither
 // a depth discontinuity nor a crease: a tap counts only where the pixel lies on the tap's
 // tangent plane (within MERGE_PLANE_TOLERANCE of the pixel's view distance) and faces the same
 // way (the reconstruction's normal ramp); without normals, where its depth agrees within the
-// same tolerance. The tent is wider than a bilinear one so that a scene moving by a pixel does
-// not flicker at the reduced grid's period (docs/stability.md: bilinear taps flickered 1.2x as
-// much as the full-resolution pass, this tent no more than it).
+// same tolerance. At half resolution the tent is wider than a bilinear one so that a scene moving
+// by a pixel does not flicker at the reduced grid's period (docs/stability.md: bilinear taps
+// flickered 1.2x as much as the full-resolution pass, this tent no more than it).
 //
 // Each tap is two image loads: a workgroup sharing its footprint through shared memory would
 // make it a fraction of one, but llvmpipe runs a barrier as a switch between every invocation's
@@ -24,7 +25,8 @@ layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
 uniform ivec2 u_low_output_size;
 uniform int u_low_guard;
 
-const float REACH = 2.0;                    // the tent's half-width, in reduced texels
+// The tent's half-width: TENT_PIXELS output pixels, in reduced texels (a whole number of them).
+const int REACH = max(1, TENT_PIXELS / REDUCTION);
 const float FALLBACK = 1.0e-6;
 
 // How far a tap is from the pixel's surface (p, n): (p's distance from the tap's tangent plane
@@ -65,11 +67,11 @@ void main() {
     // surface, a face narrower than a block) takes the least mismatched of them: the FALLBACK
     // term, far below any agreeing tap's weight, decides only then.
     float sum = 0.0, weight = 0.0;
-    for (int dy = -1; dy < 3; ++dy) {
-        for (int dx = -1; dx < 3; ++dx) {
+    for (int dy = 1 - REACH; dy <= REACH; ++dy) {
+        for (int dx = 1 - REACH; dx <= REACH; ++dx) {
             ivec2 low = clamp(base + ivec2(dx, dy), lo, hi);
             vec2 m = mismatch(imageLoad(u_low_planes, low), p, n, tolerance);
-            vec2 tent = max(vec2(0.0), 1.0 - abs(vec2(dx, dy) - f) / REACH);
+            vec2 tent = max(vec2(0.0), 1.0 - abs(vec2(dx, dy) - f) / float(REACH));
             float w = tent.x * tent.y * (agreement(m) + FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI)));
             sum += w * imageLoad(u_low_visibility, low - u_low_guard).r;
             weight += w;

@@ -12,12 +12,13 @@ import time
 
 from .. import layout, segments
 from ..lsao_pass import LSAOPass
+from ..reduced import reduced_layout, reduced_settings
 from ..render import Camera, courtyard
 from ..settings import PRESETS, WHOLE_LINES, Settings
 from . import traffic
 from .frontier import errors, frontier
 from .harness import Harness
-from .peers import XEGTAO_PRESETS, HBAOPlusPass, XeGTAOPass
+from .peers import XEGTAO_PRESETS, HBAOPlusPass, ReducedPeer, XeGTAOPass
 from .references import RayHits
 from .report_scenes import spheres_on_floor
 from .tables import markdown_table
@@ -28,6 +29,9 @@ ERROR_RAYS = 256
 BYTES_SIZE = (1920, 1080)
 MEMORY_SIZES = ((640, 360), (1280, 720), (1920, 1080), (3840, 2160))
 OLD = "old flow: GPU segments, gather taps"
+# Reported beside the peers, not a target: XeGTAO as shipped at half resolution between LSAO's
+# downsample and upsample, what a user could run the peer as too.
+HALF_PEER = "XeGTAO high at 1/2 (LSAO's up/downsample)"
 
 
 class TapGatherPass(LSAOPass):
@@ -41,6 +45,9 @@ class TapGatherPass(LSAOPass):
 def gpu_segment_length(settings: Settings, size, guard: int, limit: int = 2 ** 31 - 1) -> int:
     """The segment length the automatic plan gives on a large GPU at this size, its checkpoints
     within ``limit`` bytes (the storage block limit of the context that will run it)."""
+    if settings.resolution != 1.0:     # the reduced pass's lines
+        size, guard = reduced_layout(size, guard, settings.reduction)
+        settings = reduced_settings(settings, guard)
     input_size = (size[0] + 2 * guard, size[1] + 2 * guard)
     orients = layout.orientations(settings.directions, settings.line_spacing, settings.sample_spacing, input_size,
                                   guard, settings.interleave)
@@ -57,7 +64,8 @@ def methods(size, guard: int, limit: int) -> list:
              ("+ receivers only (dense_occluders=False)", LSAOPass, dict(settings=Settings(dense_occluders=False)))]
     presets = [(f"LSAO {name}", LSAOPass, dict(settings=Settings.preset(name))) for name in PRESETS]
     peers = ([(f"XeGTAO {q}", XeGTAOPass, dict(quality=q)) for q in XEGTAO_PRESETS]
-             + [("HBAO+ defaults", HBAOPlusPass, {})])
+             + [("HBAO+ defaults", HBAOPlusPass, {}),
+                (HALF_PEER, ReducedPeer, dict(quality="high", resolution=0.5))])
     return steps + presets + peers
 
 
@@ -153,13 +161,24 @@ def frontier_section(measured, plot_path=None) -> list:
         points = [(label, t[0], mae) for (label, _, _), t, mae in zip(entries, times, maes)
                   if not label.startswith(("old", "+"))]
         best = set(frontier([(t, e) for _, t, e in points]))
-        rows = [[label, f"{t:.0f}", f"{e:.4f}", "yes" if (t, e) in best else ""] for label, t, e in sorted(points, key=lambda x: x[1])]
-        lines += [f"### {name}", "", *markdown_table(["method", "ms", "MAE vs ray-traced", "on the frontier"], rows), ""]
+        rows = [[label, f"{t:.0f}", f"{e:.4f}", "yes" if (t, e) in best else "", dominated_by(label, t, e, points)]
+                for label, t, e in sorted(points, key=lambda x: x[1])]
+        lines += [f"### {name}", "", *markdown_table(["method", "ms", "MAE vs ray-traced", "on the frontier",
+                                                       "LSAO presets as fast with a lower error"], rows), ""]
         figures.append((name, points, best))
     if plot_path is not None:
         _plot(figures, plot_path)
         lines += [f"![frontier]({plot_path.parent.name}/{plot_path.name})", ""]
     return lines
+
+
+def dominated_by(label: str, ms: float, mae: float, points) -> str:
+    """For a peer's row: the LSAO presets that take at most its time with a lower error
+    ("none" when no preset does); empty for LSAO's own rows."""
+    if label.startswith("LSAO"):
+        return ""
+    beat = [other for other, t, e in points if other.startswith("LSAO") and t <= ms and e < mae]
+    return ", ".join(b.split(" ", 1)[1] for b in beat) or "none"
 
 
 def _plot(figures, path) -> None:

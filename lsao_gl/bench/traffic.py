@@ -18,6 +18,7 @@ DEPTH = 4            # a view z (R32F / float buffer)
 NORMAL = 12          # an app normal (RGB32F)
 RECORD = 8           # a cosine record: (occlusion, measure)
 ORIENTATION = 64     # the std430 Orientation struct (lines.glsl)
+UNMERGED = 16        # the gather's (n, V) per pixel for the reconstruction (rgba32f)
 SLOPE_TAPS = 1       # depths a line sample reads beside its texel on a plane (slope_toward; up to 4 at edges)
 HBAO_DIRECTIONS = 8  # glsl/bench/hbao_plus.comp
 
@@ -26,10 +27,41 @@ def _rw(read: float, written: float) -> tuple:
     return (int(read), int(written))
 
 
+PLANE = 16           # a reduced texel's tangent plane (rgba32f)
+REDUCED_NORMAL = 16  # a reduced texel's normal (rgba32f)
+UPSAMPLE_TAPS = 16   # glsl/core/upsample.comp: 4 x 4 reduced texels per output pixel
+
+
+def reduced_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float = 0.0) -> dict:
+    """{stage: (read, written)} of a pass at a reduced resolution: its linearize (and normals)
+    at the input size, the downsample (every input texel, and the chosen texel's normal, per
+    reduced texel), the reduced pass's own stages (:func:`lsao_bytes` of ``p.reduced.inner``,
+    its non-sky pixels estimated as ``non_sky`` / n^2) and the upsample (per non-sky output
+    pixel its depth, normal and 16 taps of plane and V)."""
+    inner = p.reduced.inner
+    n = p.reduced.n
+    n_in = p.input_size[0] * p.input_size[1]
+    n_low = inner.input_size[0] * inner.input_size[1]
+    n_out = p.size[0] * p.size[1]
+    normal = NORMAL if p.settings.estimator != "paper" else 0
+    out = {"linearize": _rw(DEPTH * n_in, DEPTH * n_in)}
+    if "normals" in p.dispatches:
+        out["normals"] = _rw(5 * DEPTH * n_in, 16 * n_in)
+    out["downsample"] = _rw(DEPTH * n_in + normal * n_low,
+                            n_low * (DEPTH + PLANE + (REDUCED_NORMAL if normal else 0)))
+    for stage, rw in lsao_bytes(inner, counts, non_sky // (n * n), checkpoint_depth).items():
+        if stage != "linearize":     # the downsample wrote its view z
+            out[stage] = rw
+    out["upsample"] = _rw(DEPTH * n_out + non_sky * (normal + UPSAMPLE_TAPS * (PLANE + DEPTH)), DEPTH * n_out)
+    return out
+
+
 def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float = 0.0) -> dict:
     """{stage: (read, written)} of one run of ``p`` (its settings and plan as they ran) from
     ``counts`` (:meth:`LSAOPass.work_counts` of that run), ``non_sky`` output pixels and the
     mean stack depth stored at a segment boundary (segmented plans only)."""
+    if p.reduced is not None:
+        return reduced_bytes(p, counts, non_sky, checkpoint_depth)
     s = p.settings
     n_in = p.input_size[0] * p.input_size[1]
     n_out = p.size[0] * p.size[1]
@@ -54,11 +86,13 @@ def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float 
     unit = s.line_spacing == 1 and s.sample_spacing == 1
     taps = 1 if unit else 4
     merged = s.interleave > 1
-    out["gather"] = _rw(DEPTH * n_out + non_sky * s.orientation_count * taps * (record + (0 if unit else DEPTH)),
-                        DEPTH * n_out)
-    if merged:     # each pixel's merge window: its depth, unmerged V and normal
+    # merged: the gather also reads the pixel's normal and writes (n, V) for the reconstruction
+    out["gather"] = _rw(DEPTH * n_out + non_sky * (s.orientation_count * taps * (record + (0 if unit else DEPTH))
+                                                   + (normal if merged else 0)),
+                        (UNMERGED if merged else DEPTH) * n_out)
+    if merged:     # each pixel's merge window: its depth and (n, V)
         window = len(MERGE_KERNELS[s.interleave]) ** 2
-        out["reconstruct"] = _rw(DEPTH * n_out + non_sky * window * (DEPTH + DEPTH + normal), DEPTH * n_out)
+        out["reconstruct"] = _rw(DEPTH * n_out + non_sky * window * (DEPTH + UNMERGED), DEPTH * n_out)
     return out
 
 
@@ -91,5 +125,6 @@ def hbao_plus_bytes(size, guard: int, non_sky: int, steps: int = 4, blur_radius:
 
 def gpu_checkpoint_bytes(p: LSAOPass) -> int:
     """The checkpoints ``p`` would hold on a large GPU (its automatic segments there)."""
+    p = p.reduced.inner if p.reduced is not None else p
     plan = segments.plan(p.settings, p.orientations, p.input_size, 2 ** 31 - 1, segments.TARGET_INVOCATIONS)
     return segments.checkpoint_bytes(plan.count, p.settings.stack_capacity) if plan.segmented else 0
