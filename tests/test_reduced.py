@@ -325,14 +325,16 @@ def dilate(mask, steps):
 
 
 def compare_sides(ctx, lib, depth, normals, proj, guard, masks, **settings):
-    """Per mask, (max |reduced - full|, max |naive bilinear - full|) over its pixels."""
+    """Per (resolution, mask name): (max |reduced - full|, max |naive bilinear - full|, mean full
+    V, max reduced V - max full V) over the mask's pixels."""
     full, _ = ao(ctx, lib, depth, proj, normals, guard_band=guard, **settings)
     out = {}
     for res in (0.5, 0.25):
         v, low = ao(ctx, lib, depth, proj, normals, guard_band=guard, resolution=res, **settings)
         naive = rt.bilinear_upsample(low["low_v"], low["n"], v.shape[::-1], guard, low["low_guard"])
         for name, m in masks.items():
-            out[res, name] = (np.abs(v - full)[m].max(), np.abs(naive - full)[m].max(), full[m].mean())
+            out[res, name] = (np.abs(v - full)[m].max(), np.abs(naive - full)[m].max(), full[m].mean(),
+                              v[m].max() - full[m].max())
     return out
 
 
@@ -358,50 +360,63 @@ def test_no_leak_across_a_silhouette(ctx, lib, ortho):
     depth, normals, proj, guard, near_top, near_floor = box_scene(ortho)
     out = compare_sides(ctx, lib, depth, normals, proj, guard, dict(top=near_top, floor=near_floor), radius=1.5)
     for res in (0.5, 0.25):
-        red, naive, full = out[res, "top"]
+        red, naive, full, _ = out[res, "top"]
         assert full > 0.999
         assert red < 0.01 and naive > 0.03, (res, red, naive)
     # the floor beside the box darkens toward its foot faster than the reduced texels resolve
     # (they lie a pixel or two farther out): a bound of the resolution's, not of a leak
-    red, naive, full = out[0.5, "floor"]
+    red, naive, full, lighter = out[0.5, "floor"]
     assert full < 0.9
     assert red < 0.1 and naive > 0.12, (red, naive)
+    assert lighter < 0.015, lighter         # no floor pixel takes the box top's V (1)
 
 
 @pytest.mark.xfail(strict=True, reason="defect: at resolution 0.25 the floor pixels next to a raised box whose 2 x 2 "
-                   "taps all kept the box (nearest surface) take the box's V through the fallback (see report)")
+                   "taps all kept the box (nearest surface) take the box top's V through the fallback (see report)")
 @pytest.mark.parametrize("ortho", [False, True])
 def test_no_leak_across_a_silhouette_far_side_at_a_quarter(ctx, lib, ortho):
+    """As at 0.5 (above): no floor pixel within 2 px of the box takes the box top's V. At 0.25, 24
+    floor pixels have no tap on the floor among their 2 x 2 (their own block and its neighbour
+    toward the box both kept the box): V 1.000 where the full resolution gives 0.79 to 0.86."""
     depth, normals, proj, guard, near_top, near_floor = box_scene(ortho)
     out = compare_sides(ctx, lib, depth, normals, proj, guard, dict(floor=near_floor), radius=1.5)
-    red, naive, full = out[0.25, "floor"]
-    assert red < 0.1, (red, naive)
+    red, naive, full, lighter = out[0.25, "floor"]
+    assert lighter < 0.015, (lighter, red)
 
 
 @pytest.mark.parametrize("app_normals", [True, False])
 def test_no_leak_across_a_crease(ctx, lib, app_normals):
-    """A ledge (its top open: V = 1) meeting its front face at a 90-degree edge, the depth
-    continuous across it (both faces kept in the checkerboard), only the normals differ. Within
-    2 px of the edge, on the top, the reduced result stays at the full-resolution V; a bilinear
-    upsample mixes in the darker front face. (At the ledge's concave foot both faces darken
-    alike toward the corner: there the resolution, not a leak, dominates the difference.)"""
+    """A ledge (its top open: V = 1) meeting its front face (darkened by the floor below) at a
+    90-degree edge: the depth is continuous across it (both faces within the tolerance), the
+    normals differ. Within 2 px of the edge the reduced result stays near the full-resolution V
+    of each face; a bilinear upsample of the same reduced V mixes the faces. The view is narrow
+    enough (a pixel ~0.8 % of the view distance) that the upsample's plane test alone
+    (MERGE_PLANE_TOLERANCE, 1 %) cannot tell the faces apart next to the edge: its normal test
+    must. (At the ledge's concave foot both faces darken alike toward the corner: there the
+    resolution, not a leak, dominates the difference, as much for the naive upsample.)"""
     size, guard = (64, 64), 2
     input_size = (size[0] + 2 * guard, size[1] + 2 * guard)
-    proj = with_guard_band(perspective(60.0, 1.0, 0.05, 100.0), size, guard)
-    cam = analytic.Camera(analytic.look_at((0, 2.0, -1.0), (0, 0.0, -4.5)), proj)
+    proj = with_guard_band(perspective(30.0, 1.0, 0.05, 100.0), size, guard)
+    cam = analytic.Camera(analytic.look_at((0, 2.0, -1.0), (0, 0.3, -4.0)), proj)
     frame = analytic.AnalyticScene([analytic.Plane((0, 0, 0), (0, 1, 0)),
                                     analytic.Box((-6, 0, -12), (6, 0.4, -4))]).render(cam, input_size)
     depth = np.where(np.isnan(frame.view_z), np.inf, -frame.view_z)
     ids = frame.object_id[guard:-guard, guard:-guard]
     up = frame.normals[guard:-guard, guard:-guard, 1] > 0.5
     top, front = (ids == 1) & up, (ids == 1) & ~up
-    assert top.sum() > 500 and front.sum() > 200
+    assert top.sum() > 500 and front.sum() > 500
     out = compare_sides(ctx, lib, depth, frame.normals if app_normals else None, proj, guard,
-                        dict(top=top & dilate(front, 2)), radius=1.0)
+                        dict(top=top & dilate(front, 2), front=front & dilate(top, 2)), radius=1.0)
+    # With normals from depth the full-resolution front face is lighter by its edge (0.90 in the
+    # band, 0.81 with the app's): the faces differ too little there for the naive upsample to
+    # fail, so only the reduced result's bounds are asserted.
     for res in (0.5, 0.25):
-        red, naive, full = out[res, "top"]
-        assert full > 0.999
-        assert red < 0.025 and naive > 0.05, (res, red, naive)
+        red, naive, full, _ = out[res, "top"]
+        assert full > 0.995            # (normals from depth: 0.998 at the edge's own pixels)
+        assert red < 0.02 and (naive > 0.1 or not app_normals), (res, red, naive)
+    red, naive, full, _ = out[0.5, "front"]
+    assert full < (0.85 if app_normals else 0.92)
+    assert red < 0.06 and (naive > 0.08 or not app_normals), (red, naive)
 
 
 @pytest.mark.parametrize("ortho", [False, True])
@@ -424,7 +439,7 @@ def test_a_thin_fin_keeps_its_own_ao(ctx, lib, ortho, width):
         out = compare_sides(ctx, lib, depth, normals, proj, guard, dict(fin=fin, beside=beside), radius=1.5)
         assert out[0.5, "beside"][2] < 0.85                     # the floor beside it is darker
         for res in (0.5, 0.25):
-            red, naive, full = out[res, "fin"]
+            red, naive, full, _ = out[res, "fin"]
             assert full > 0.999
             assert red < 0.01, (offset, res, red)
             naive_worst[res] = max(naive_worst[res], naive)
