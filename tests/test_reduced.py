@@ -122,7 +122,7 @@ def render(prims, projection, input_size):
 
 def synthetic(case, input_size, ortho, seed=0):
     """(linear depth (H, W) float32, inf = sky; unit normals (H, W, 3) consistent with it, except
-    for "random-normals"; projection)."""
+    for "random-normals" and "terraces" (random unit normals facing the eye); projection)."""
     iw, ih = input_size
     m = projection_for(input_size, ortho)
     rng = np.random.default_rng(seed)
@@ -142,8 +142,10 @@ def synthetic(case, input_size, ortho, seed=0):
         depth = (6.0 + 0.03 * x - 0.02 * y + 0.35 * np.sin(x / a + rng.uniform(0, 6)) * np.cos(y / b)).astype(np.float32)
         depth[ih // 3:ih // 3 + 4, iw // 2:iw // 2 + 5] = np.inf
         depth[ih // 2:, :iw // 4] -= 1.2        # a raised corner (a silhouette within the bumps)
+        if case == "terraces":      # equal depths within blocks: the ties of both rules decide
+            depth = (np.round(depth * 5.0) / 5.0).astype(np.float32)
         normals = numpy_twin.reconstruct_normals(view_z_of(depth), Projection(m))
-        if case == "random-normals":
+        if case in ("random-normals", "terraces"):
             normals = rng.normal(size=(ih, iw, 3))
             normals[..., 2] = np.abs(normals[..., 2]) + 0.3
             normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
@@ -154,7 +156,8 @@ def synthetic(case, input_size, ortho, seed=0):
 TWIN_CASES = []
 _SIZES = [(37, 29), (24, 31), (45, 26), (31, 24)]
 for _i, (_case, _kind) in enumerate([(c, k) for c in ("plane", "step", "box", "bumps") for k in ("f4", "f1", "depth", "none")]
-                                    + [("random-normals", "f4"), ("random-normals", "f1")]):
+                                    + [("random-normals", "f4"), ("random-normals", "f1"), ("terraces", "f4"),
+                                       ("terraces", "none")]):
     for _j, _res in enumerate((0.5, 0.25)):
         TWIN_CASES.append((_case, _kind, _res, _SIZES[(_i + _j) % 4], (0, 1, 3)[(_i + 2 * _j) % 3], (_i + _j) % 3 == 2))
 
