@@ -359,7 +359,8 @@ def box_scene(ortho, size=(64, 64), guard=2):
 def test_no_leak_across_a_silhouette(ctx, lib, ortho):
     """A raised box (its top open: V = 1) over a floor, from above. Within 2 px of the outline the
     reduced result stays near the full-resolution one on each side; a bilinear upsample of the
-    same reduced V does not (measured in the module docstring of the report)."""
+    same reduced V does not. Measured (perspective / orthographic): top 0.000 / 0.000 off at both
+    resolutions, naive 0.035 / 0.045; floor at 0.5 0.071 / 0.085 off, naive 0.131 / 0.194."""
     depth, normals, proj, guard, near_top, near_floor = box_scene(ortho)
     out = compare_sides(ctx, lib, depth, normals, proj, guard, dict(top=near_top, floor=near_floor), radius=1.5)
     for res in (0.5, 0.25):
