@@ -49,11 +49,13 @@ MERGE_ALONE = 0.5
 # wide, which gives each of the n x n sets the same total weight wherever it is centred.
 MERGE_KERNELS = {2: (0.5, 1.0, 0.5), 4: (0.5, 1.0, 1.0, 1.0, 0.5)}
 
-# ---- reduced resolution (lsao_gl.reduced) ---------------------------------------------------
-# The upsample's tent reaches this many output pixels either side (a whole number of reduced
-# texels, at least one): at half resolution two texels, which a scene moving by a pixel does not
-# make flicker at the reduced grid's period; at a quarter one (bilinear).
-TENT_PIXELS = 4
+# ---- reduced resolution (lsao_gl.reduced, glsl/core/upsample.comp) ---------------------------
+# The upsample's tent reaches this many reduced texels either side (2 x UPSAMPLE_REACH taps per
+# axis): wider than bilinear, so that a scene moving by a pixel does not flicker at the reduced
+# grid's period, and a pixel beside a silhouette finds taps of its own surface.
+UPSAMPLE_REACH = 2
+# A tap's weight where no tap agrees with the pixel's surface: far below any agreeing weight.
+UPSAMPLE_FALLBACK = 1.0e-6
 
 # ---- line layout ---------------------------------------------------------------------------
 FIX_ONE = 1 << 16          # 16.16 fixed point of the line layout
@@ -95,7 +97,7 @@ def glsl_defines() -> dict:
     defines = {name: _literal(globals()[name]) for name in
                ("SKY_Z", "SKY_LIMIT", "FIXED_TANGENT", "STRAIGHT_SINE", "GRAZING_SLOPE", "GAUSS_NODE", "FIX_ONE",
                 "PLANE_CONTINUITY", "MERGE_PLANE_TOLERANCE", "MERGE_NORMAL_LO", "MERGE_NORMAL_HI",
-                "MERGE_ALONE", "TENT_PIXELS")}
+                "MERGE_ALONE", "UPSAMPLE_REACH", "UPSAMPLE_FALLBACK")}
     for prefix, table in (("BINDING_", STORAGE_BINDINGS), ("UNIT_", TEXTURE_UNITS), ("IMAGE_", IMAGE_UNITS),
                           ("BLOCK_", UNIFORM_BLOCKS)):
         defines.update({prefix + name: str(value) for name, value in table.items()})

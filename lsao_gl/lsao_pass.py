@@ -3,6 +3,7 @@ gather -> (reconstruct, with interleaved direction sets) -> AO out (-> lighting:
 and specular occlusion, only when asked)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 import operator
 from typing import NamedTuple

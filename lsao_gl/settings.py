@@ -81,8 +81,8 @@ class Settings:
     dense_occluders: with interleaved sets (``interleave`` > 1), also sweep the input texels
         between a set's receivers along each line, as occluders only (True: ``interleave``
         samples per receiver, so no surface detail between a cell's texels is missed by its
-        set), or only the set's own receivers (False: half the sweep's samples with 2 x 2
-        sets, a quarter with 4 x 4; docs/benchmark.md gives what it costs in error).
+        set), or only the set's own receivers (False, the default: half the sweep's samples with
+        2 x 2 sets, a quarter with 4 x 4; docs/benchmark.md gives what it costs in error).
     interleave: n, 1, 2 or 4. Each pixel of an n x n block gets the K directions rotated by
         its own fraction of 2 pi / K (its cell's sub-image is swept with them, the line work
         staying that of one set), and an edge-aware reconstruction merges the block: n^2 K
@@ -93,10 +93,11 @@ class Settings:
         specular occlusion all use the same V^p. 1 (default): V as computed, bit for bit (the
         stage that applies it does not run). (0, 8].
     resolution: the fraction of the output resolution per axis at which the sweep, the gather
-        and the reconstruction run: 1 (full) or 0.5 (half: a quarter of their work). At 0.5 each
-        2 x 2 block of input texels keeps its nearest surface, and an edge-aware upsample brings
-        V back to the output size (lsao_gl.reduced). The guard band stays in output texels.
-        Bent normals and specular occlusion need 1.
+        and the reconstruction run: 1 (full), 0.5 (half, the default: a quarter of their work) or
+        0.25. Each block of input texels keeps its nearest surface (every other block its
+        farthest within the depth tolerance), and an edge-aware upsample brings V back to the
+        output size (lsao_gl.reduced). The guard band stays in output texels. Bent normals and
+        specular occlusion need 1.
     """
 
     directions: int = 8
@@ -111,14 +112,14 @@ class Settings:
     occluders: str = "stack"
     segment_length: int = 0
     interleave: int = 2
-    dense_occluders: bool = True
+    dense_occluders: bool = False
     thickness: float = math.inf
     thickness_mode: str = "absolute"
     bent_normals: bool = False
     multi_bounce: bool = False
     specular_occlusion: bool = False
     strength: float = 1.0
-    resolution: float = 1.0
+    resolution: float = 0.5
 
     def __post_init__(self) -> None:
         _check_int("directions", self.directions, 2, MAX_DIRECTIONS)
@@ -151,8 +152,8 @@ class Settings:
         if isinstance(self.resolution, bool) or self.resolution not in RESOLUTIONS:
             raise ValueError(f"resolution must be one of {RESOLUTIONS}, got {self.resolution!r}")
         if self.computes_bent_normals and self.resolution != 1.0:
-            raise ValueError("bent_normals and specular_occlusion need resolution=1.0 (the upsample carries V only), "
-                             f"got resolution={self.resolution}")
+            raise ValueError("bent_normals and specular_occlusion need resolution=1.0 (the upsample carries V only; "
+                             f"presets high, ultra), got resolution={self.resolution}")
         if self.computes_bent_normals and self.estimator != "cosine":
             raise ValueError("bent_normals and specular_occlusion need estimator='cosine' (the cosine-weighted "
                              f"slice integral), got {self.estimator!r}")
@@ -190,7 +191,9 @@ class Settings:
 
     @classmethod
     def preset(cls, name: str, **overrides) -> "Settings":
-        """Named quality levels: ``low``, ``medium``, ``high`` (the default), ``ultra``."""
+        """Named quality levels: ``fast`` (a quarter of the resolution), ``low``, ``medium`` (the
+        default: half resolution), ``high``, ``ultra`` (full resolution), ``paper`` (the paper's
+        algorithm)."""
         try:
             base = PRESETS[name]
         except KeyError:
@@ -198,13 +201,18 @@ class Settings:
         return cls(**{**base, **overrides})
 
 
-# Chosen on docs/accuracy.md's error-vs-time frontiers (default mode: cosine, stack).
+# Chosen on the frontiers of docs/benchmark.md (1280x720) and docs/accuracy.md (320x180), each
+# the cheapest measured point of its error, within the floors of docs/spokes.md (every preset)
+# and docs/stability.md (the default): "medium" (the Settings defaults) is K = 8 in 2x2 sets at
+# half resolution, receivers only; K = 6 there measured the same error for 0.9x its time but
+# flickers more (stability 0.0030 against 0.0026, where the full-resolution pass has 0.0027).
 PRESETS = {
-    "low": dict(directions=6, line_spacing=2.0, sample_spacing=2, stack_capacity=8),
-    "medium": dict(directions=6, dense_occluders=False),
-    "high": dict(directions=8),
-    "ultra": dict(directions=16, stack_capacity=32),
-    "paper": dict(directions=16, estimator="paper", occluders="largest", interleave=1),
+    "fast": dict(resolution=0.25),
+    "low": dict(directions=6),
+    "medium": dict(),
+    "high": dict(resolution=1.0, directions=6),
+    "ultra": dict(resolution=1.0, directions=16, stack_capacity=32, dense_occluders=True),
+    "paper": dict(resolution=1.0, directions=16, estimator="paper", occluders="largest", interleave=1),
 }
 
 

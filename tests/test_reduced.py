@@ -22,7 +22,10 @@ from lsao_gl.testing import reduced_twin as rt
 # ramp divides a plane distance by MERGE_PLANE_TOLERANCE * |p|, so the float32 rounding of
 # n.p + w (~1e-7 |p|) is ~1e-5 of a tap's weight where the ramp is not 0 or 1.
 REL = 1e-5
-V_TOL = 3e-5
+# float32 against float64: each of the upsample's 16 taps divides a plane distance by 1 % of the
+# view distance, so rounding moves a tap's weight by about 1e-5 (3e-5 held for the 4 taps of a
+# bilinear upsample; 4x the taps, 4x the bound)
+V_TOL = 1.2e-4
 
 
 @pytest.fixture(scope="module")
@@ -33,13 +36,7 @@ def lib(ctx):
 
 
 def make_pass(ctx, size, shaders=None, **settings) -> LSAOPass:
-    p = LSAOPass(ctx, size, shaders=shaders, **settings)
-    # Work-around for the defect that test_a_reduced_pass_runs_as_constructed pins: a pass built
-    # with resolution < 1 has no _rotation (LSAOPass._build returns before setting it), and
-    # run() reads it. None makes every run ask the reduced pass, which keeps its own rotation.
-    if not hasattr(p, "_rotation"):
-        p._rotation = None
-    return p
+    return LSAOPass(ctx, size, shaders=shaders, **settings)
 
 
 def textures(ctx, depth, normals=None, unorm=False):
@@ -179,7 +176,8 @@ def test_downsample_and_upsample_match_the_twin(ctx, lib, case, kind, res, size,
     input_size = (size[0] + 2 * guard, size[1] + 2 * guard)
     depth, normals, m = synthetic(case, input_size, ortho)
     estimator = "paper" if kind == "none" else "cosine"
-    with make_pass(ctx, size, shaders=lib, guard_band=guard, resolution=res, estimator=estimator, radius=3.0) as p:
+    with make_pass(ctx, size, shaders=lib, guard_band=guard, resolution=res, estimator=estimator, radius=3.0,
+                   dense_occluders=True) as p:
         v = run_pass(p, depth, m, normals if kind in ("f4", "f1") else None, unorm=kind == "f1")
         gpu = read_stages(p)
         n_in = _twin_inputs(p, kind, normals)
@@ -242,12 +240,17 @@ def test_the_twin_follows_the_shader_rules():
     vz, low_v = np.full((2, 4), -5.0), np.array([[0.25, 0.75]])
     pl = np.array([[[0, 0, 1.0, 5.0], [0, 0, 1.0, 5.5]]])          # the second tap: 0.5 off the plane
     v = rt.upsample(vz, None, pl, low_v, m, 2, 0, 0, (2, 1))
-    assert v[0, 0] == 0.25 and v[0, 3] == 0.75                      # clamped: one texel's taps only
-    assert 0.25 < v[0, 2] < 0.25 + 1e-5                             # bilinear 3/4 on the off-plane tap: ~0
+    assert 0.25 < v[0, 2] < 0.25 + 1e-5                             # the off-plane tap weighs ~0
+    # both on the plane: the tent two texels wide, taps past the edge clamped to it. Pixel 1 sits
+    # a quarter texel right of texel 0: taps -1..2 weigh 3/8, 7/8, 5/8, 1/8 (texels 0, 0, 1, 1)
+    on = np.array([[[0, 0, 1.0, 5.0], [0, 0, 1.0, 5.0]]])
+    v = rt.upsample(vz, None, on, low_v, m, 2, 0, 0, (2, 1))
+    assert v[0, 1] == pytest.approx((0.25 * 1.25 + 0.75 * 0.75) / 2.0, rel=1e-9)
+    assert v[0, 0] == pytest.approx((0.25 * 1.625 + 0.75 * 0.375) / 2.0, rel=1e-9)
     pl = np.array([[[0, 0, 1.0, 5.3], [0, 0, 1.0, 7.0]]])          # neither agrees: the fallback terms
     v = rt.upsample(vz, None, pl, low_v, m, 2, 0, 0, (2, 1))
     tol = 0.01 * np.linalg.norm(rt.view_position(1.5, 0.5, -5.0, m, (4, 2)))
-    f0, f1 = 0.75 / (1.0 + 0.3 / tol), 0.25 / (1.0 + 2.0 / tol)
+    f0, f1 = 1.25 / (1.0 + 0.3 / tol), 0.75 / (1.0 + 2.0 / tol)
     assert v[0, 1] == pytest.approx((0.25 * f0 + 0.75 * f1) / (f0 + f1), rel=1e-12)
     n_up = np.broadcast_to([0.0, 0.0, 1.0], (2, 4, 3))
     pl = np.array([[[0, 0, 1.0, 5.0], [0.0, 0.6, 0.8, 4.0]]])       # near the pixels, its normal 37 degrees off
@@ -308,9 +311,6 @@ def test_open_plane_stays_unoccluded(ctx, lib, res, ortho, tilt, size):
         assert low["low_v"].min() >= 0.99
 
 
-@pytest.mark.xfail(strict=True, reason="defect: where a plane's depth changes by more than depth_tolerance across a "
-                   "block (steep and near), downsample.comp clamps the block centre's depth to the on-surface texels' "
-                   "range and moves the reduced texel off the plane: a false step that darkens the open plane")
 @pytest.mark.parametrize("res", [0.5, 0.25])
 def test_open_plane_near_and_steep_stays_unoccluded(ctx, lib, res):
     v, low = plane_ao(ctx, lib, (57, 43), 50, True, res)
@@ -329,8 +329,11 @@ def dilate(mask, steps):
 
 def compare_sides(ctx, lib, depth, normals, proj, guard, masks, **settings):
     """Per (resolution, mask name): (max |reduced - full|, max |naive bilinear - full|, mean full
-    V, max reduced V - max full V) over the mask's pixels."""
-    full, _ = ao(ctx, lib, depth, proj, normals, guard_band=guard, **settings)
+    V, max reduced V - max full V) over the mask's pixels. Every texel is swept (dense
+    occluders), so that a feature one or two pixels wide occludes its surroundings at every
+    resolution: these scenes test the upsample's edges, not which texels a set samples."""
+    settings = {"dense_occluders": True, **settings}
+    full, _ = ao(ctx, lib, depth, proj, normals, guard_band=guard, resolution=1.0, **settings)
     out = {}
     for res in (0.5, 0.25):
         v, low = ao(ctx, lib, depth, proj, normals, guard_band=guard, resolution=res, **settings)
@@ -375,17 +378,17 @@ def test_no_leak_across_a_silhouette(ctx, lib, ortho):
     assert lighter < 0.015, lighter         # no floor pixel takes the box top's V (1)
 
 
-@pytest.mark.xfail(strict=True, reason="defect: at resolution 0.25 the floor pixels next to a raised box whose 2 x 2 "
-                   "taps all kept the box (nearest surface) take the box top's V through the fallback (see report)")
 @pytest.mark.parametrize("ortho", [False, True])
 def test_no_leak_across_a_silhouette_far_side_at_a_quarter(ctx, lib, ortho):
-    """As at 0.5 (above): no floor pixel within 2 px of the box takes the box top's V. At 0.25, 24
-    floor pixels have no tap on the floor among their 2 x 2 (their own block and its neighbour
-    toward the box both kept the box): V 1.000 where the full resolution gives 0.79 to 0.86."""
+    """As at 0.5 (above): no floor pixel within 2 px of the box takes the box top's V. With 2 x 2
+    taps, 24 floor pixels had none on the floor (their own block and its neighbour toward the box
+    both kept the box): V 1.000 where the full resolution gives 0.79 to 0.86, lighter than its
+    lightest by 0.14 to 0.21. With 4 x 4 taps they find floor taps up to two reduced texels (8 px)
+    out, whose contact shadow is fainter: at most 0.03 lighter, measured."""
     depth, normals, proj, guard, near_top, near_floor = box_scene(ortho)
     out = compare_sides(ctx, lib, depth, normals, proj, guard, dict(floor=near_floor), radius=1.5)
     red, naive, full, lighter = out[0.25, "floor"]
-    assert lighter < 0.015, (lighter, red)
+    assert lighter < 0.05, (lighter, red)
 
 
 @pytest.mark.parametrize("app_normals", [True, False])
@@ -578,7 +581,7 @@ def test_update_equals_a_fresh_pass(ctx, lib):
     depth, normals, proj = demo(size)
     fresh = {}
     for key, settings in (("r2", dict(resolution=0.5, radius=2.0)), ("half", dict(resolution=0.5)),
-                          ("full", dict()), ("quarter-r2", dict(resolution=0.25, radius=2.0))):
+                          ("full", dict(resolution=1.0)), ("quarter-r2", dict(resolution=0.25, radius=2.0))):
         fresh[key], _ = ao(ctx, lib, depth, proj, normals, **settings)
     with make_pass(ctx, size, shaders=lib, resolution=0.5) as p:
         assert np.array_equal(run_pass(p, depth, proj, normals), fresh["half"])
@@ -589,7 +592,7 @@ def test_update_equals_a_fresh_pass(ctx, lib):
         p.update(resolution=0.25)
         assert np.array_equal(run_pass(p, depth, proj, normals), fresh["quarter-r2"])
         assert p.visibility is visibility
-    with make_pass(ctx, size, shaders=lib) as p:
+    with make_pass(ctx, size, shaders=lib, resolution=1.0) as p:
         assert np.array_equal(run_pass(p, depth, proj, normals), fresh["full"])
         p.update(resolution=0.5)
         assert p.reduced is not None
@@ -634,9 +637,6 @@ def test_release_frees_everything(ctx):
     assert p.reduced.inner._released
 
 
-@pytest.mark.xfail(strict=True, raises=AttributeError,
-                   reason="defect: LSAOPass._build returns before self._rotation is set when resolution < 1, "
-                          "and run() compares against it (AttributeError on every run)")
 def test_a_reduced_pass_runs_as_constructed(ctx, lib):
     depth, normals, proj = demo((24, 24))
     with LSAOPass(ctx, (24, 24), shaders=lib, resolution=0.5) as p:

@@ -52,19 +52,16 @@ void main() {
         imageStore(u_low_planes, low, vec4(0.0, 0.0, 0.0, SKY_Z));
         return;
     }
-    // Every other block: the farthest texel on the nearest one's surface. The depths of the
-    // block's texels on it bound its depth at the centre (a surface that spans the block
-    // interpolates them); without normals, their mean affine depth is that depth on a plane
-    // whose texels fill the block.
+    // Every other block: the farthest texel on the nearest one's surface (within the depth
+    // tolerance). Without normals, the mean affine depth of the block's texels on that surface is
+    // the surface's depth at the centre on a plane whose texels fill the block.
     bool far_side = ((low.x + low.y) & 1) == 1;
     int chosen = nearest;
-    float z_lo = z, z_hi = z, affine_sum = 0.0;
+    float affine_sum = 0.0;
     int on_surface = 0;
     for (int i = 0; i < BLOCK; ++i) {
         if (is_sky(zs[i]) || !(abs(1.0 - zs[i] / z) < u_depth_tolerance)) continue;
         if (far_side && zs[i] < zs[chosen]) chosen = i;
-        z_lo = min(z_lo, zs[i]);
-        z_hi = max(z_hi, zs[i]);
         affine_sum += affine_depth(zs[i]);
         ++on_surface;
     }
@@ -72,11 +69,23 @@ void main() {
 #if NORMALS
     ivec2 texel = first + ivec2(chosen % REDUCTION, chosen / REDUCTION);
     vec3 n = unit_normal(texel);
-    // view_position(centre, t) = a + t b (affine in t for both kinds of projection); clamped,
-    // no extrapolation along a plane seen edge-on (at a silhouette) floats the texel off it
+    // view_position(centre, t) = a + t b (affine in t for both kinds of projection). The depths
+    // of the block's texels on the chosen texel's tangent plane bound its depth at the centre (a
+    // surface that spans the block interpolates them): no extrapolation along a plane seen
+    // edge-on, at a silhouette, floats the reduced texel off the surface.
+    vec3 q = view_position_at(texel, zs[chosen]);
+    float z_lo = zs[chosen], z_hi = zs[chosen];
+    for (int i = 0; i < BLOCK; ++i) {
+        if (is_sky(zs[i])) continue;
+        vec3 qi = view_position_at(first + ivec2(i % REDUCTION, i / REDUCTION), zs[i]);
+        if (abs(dot(qi - q, n)) <= MERGE_PLANE_TOLERANCE * length(qi)) {
+            z_lo = min(z_lo, zs[i]);
+            z_hi = max(z_hi, zs[i]);
+        }
+    }
     vec3 a = view_position(centre, 0.0), b = view_position(centre, 1.0) - a;
     float facing = dot(b, n);
-    float zc = abs(facing) > 1.0e-6 ? dot(view_position_at(texel, zs[chosen]) - a, n) / facing : zs[chosen];
+    float zc = abs(facing) > 1.0e-6 ? dot(q - a, n) / facing : zs[chosen];
     zc = clamp(zc, z_lo, z_hi);
     low_z[index] = zc;
     imageStore(u_low_normals, low, vec4(n, 0.0));

@@ -1,12 +1,14 @@
-// Reduced resolution, out: each output pixel takes V from the reduced texels around it (4 x 4 at
-// half resolution, 2 x 2 at a quarter), weighted by a tent TENT_PIXELS output pixels wide on
-// either side times surface agreement, so that V crosses neither
+// Reduced resolution, out: each output pixel takes V from the 4 x 4 reduced texels around it,
+// weighted by a tent two reduced texels wide on either side times surface agreement, so that V
+// crosses neither
 // a depth discontinuity nor a crease: a tap counts only where the pixel lies on the tap's
 // tangent plane (within MERGE_PLANE_TOLERANCE of the pixel's view distance) and faces the same
 // way (the reconstruction's normal ramp); without normals, where its depth agrees within the
-// same tolerance. At half resolution the tent is wider than a bilinear one so that a scene moving
-// by a pixel does not flicker at the reduced grid's period (docs/stability.md: bilinear taps
-// flickered 1.2x as much as the full-resolution pass, this tent no more than it).
+// same tolerance. The tent is wider than a bilinear one so that a scene moving by a pixel does not
+// flicker at the reduced grid's period (docs/stability.md at half resolution: bilinear taps
+// flickered 1.2x as much as the full-resolution pass, this tent no more than it), and so that a
+// pixel beside a silhouette finds taps of its own surface beyond the blocks that kept the near
+// one (with 2 x 2 taps at a quarter resolution, floor pixels beside a box took the box's V).
 //
 // Each tap is two image loads: a workgroup sharing its footprint through shared memory would
 // make it a fraction of one, but llvmpipe runs a barrier as a switch between every invocation's
@@ -25,9 +27,6 @@ layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
 uniform ivec2 u_low_output_size;
 uniform int u_low_guard;
 
-// The tent's half-width: TENT_PIXELS output pixels, in reduced texels (a whole number of them).
-const int REACH = max(1, TENT_PIXELS / REDUCTION);
-const float FALLBACK = 1.0e-6;
 
 // How far a tap is from the pixel's surface (p, n): (p's distance from the tap's tangent plane
 // in units of `tolerance`, 1 - the cosine between their normals). Without normals the planes
@@ -67,12 +66,12 @@ void main() {
     // surface, a face narrower than a block) takes the least mismatched of them: the FALLBACK
     // term, far below any agreeing tap's weight, decides only then.
     float sum = 0.0, weight = 0.0;
-    for (int dy = 1 - REACH; dy <= REACH; ++dy) {
-        for (int dx = 1 - REACH; dx <= REACH; ++dx) {
+    for (int dy = 1 - UPSAMPLE_REACH; dy <= UPSAMPLE_REACH; ++dy) {
+        for (int dx = 1 - UPSAMPLE_REACH; dx <= UPSAMPLE_REACH; ++dx) {
             ivec2 low = clamp(base + ivec2(dx, dy), lo, hi);
             vec2 m = mismatch(imageLoad(u_low_planes, low), p, n, tolerance);
-            vec2 tent = max(vec2(0.0), 1.0 - abs(vec2(dx, dy) - f) / float(REACH));
-            float w = tent.x * tent.y * (agreement(m) + FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI)));
+            vec2 tent = max(vec2(0.0), 1.0 - abs(vec2(dx, dy) - f) / float(UPSAMPLE_REACH));
+            float w = tent.x * tent.y * (agreement(m) + UPSAMPLE_FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI)));
             sum += w * imageLoad(u_low_visibility, low - u_low_guard).r;
             weight += w;
         }

@@ -29,12 +29,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constants import MERGE_NORMAL_HI, MERGE_NORMAL_LO, MERGE_PLANE_TOLERANCE, SKY_LIMIT, SKY_Z
+from ..constants import (MERGE_NORMAL_HI, MERGE_NORMAL_LO, MERGE_PLANE_TOLERANCE, SKY_LIMIT, SKY_Z,
+                         UPSAMPLE_FALLBACK as FALLBACK, UPSAMPLE_REACH as REACH)
 from ..projection import Projection
 from ..reduced import reduced_layout
 
 # core/upsample.comp's weight of a tap that does not agree, far below any agreeing one's.
-FALLBACK = 1.0e-6
 
 
 def is_sky(z) -> np.ndarray:
@@ -136,8 +136,6 @@ def downsample(view_z, normals, projection, n: int, depth_tolerance: float, guar
     farthest = np.argmin(np.where(on, zs, np.inf), axis=-1)    # first of the smallest on-surface z
     chosen = np.where(far_side, farthest, nearest)
     z_chosen = np.take_along_axis(zs, chosen[..., None], -1)[..., 0]
-    z_lo = np.min(np.where(on, zs, np.inf), axis=-1)
-    z_hi = np.max(np.where(on, zs, -np.inf), axis=-1)
     centre_x, centre_y = n * lx + 0.5 * n, n * ly + 0.5 * n
     if normals is None:
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -154,6 +152,14 @@ def downsample(view_z, normals, projection, n: int, depth_tolerance: float, guar
         b = view_position(centre_x, centre_y, 1.0, proj, (iw, ih)) - a
         facing = np.sum(b * nv, axis=-1)
         q = view_position(tx + 0.5, ty + 0.5, np.nan_to_num(z_chosen), proj, (iw, ih))
+        # the block's texels on the chosen texel's tangent plane bound the centre's depth
+        bx = n * lx[..., None] + np.arange(n * n) % n
+        by = n * ly[..., None] + np.arange(n * n) // n
+        qi = view_position(bx + 0.5, by + 0.5, np.nan_to_num(zs), proj, (iw, ih))      # (lh, lw, B, 3)
+        on_plane = ~sky & (np.abs(np.sum((qi - q[..., None, :]) * nv[..., None, :], axis=-1))
+                           <= MERGE_PLANE_TOLERANCE * np.linalg.norm(qi, axis=-1))
+        z_lo = np.minimum(np.min(np.where(on_plane, zs, np.inf), axis=-1), z_chosen)
+        z_hi = np.maximum(np.max(np.where(on_plane, zs, -np.inf), axis=-1), z_chosen)
         with np.errstate(invalid="ignore", divide="ignore"):
             zc = np.where(np.abs(facing) > 1.0e-6, np.sum((q - a) * nv, axis=-1) / facing, z_chosen)
         zc = np.where(block_sky, 0.0, np.clip(zc, z_lo, z_hi))     # (sky blocks: replaced below)
@@ -186,9 +192,9 @@ def agreement(mx, my):
 
 
 def tap_weights(view_z, normals, planes, projection, n: int, guard: int, low_guard: int, low_output_size):
-    """Per output pixel (h, w, 4) the upsample's four taps' (reduced input) indices (lx, ly), the
-    bilinear weights and the agreement and fallback terms, taps in the shader's order
-    (dy, dx) = (0, 0), (0, 1), (1, 0), (1, 1). For tests and :func:`upsample`."""
+    """Per output pixel the upsample's 16 taps: (reduced input) indices (lx, ly), the tent weights
+    (half-width REACH reduced texels) and the agreement and fallback terms, taps in the shader's
+    order (dy, dx) for dy, dx in -1..2 from the pixel's base. For tests and :func:`upsample`."""
     proj = Projection(projection)
     z_in = np.asarray(view_z, dtype=np.float64)
     ih, iw = z_in.shape
@@ -206,14 +212,14 @@ def tap_weights(view_z, normals, planes, projection, n: int, guard: int, low_gua
     lo_x = lo_y = low_guard
     hi_x, hi_y = low_guard + low_output_size[0] - 1, low_guard + low_output_size[1] - 1
     taps = []
-    for dy in (0, 1):
-        for dx in (0, 1):
+    for dy in range(1 - REACH, REACH + 1):
+        for dx in range(1 - REACH, REACH + 1):
             lx = np.clip(bx + dx, lo_x, hi_x)
             ly = np.clip(by + dy, lo_y, hi_y)
             plane = np.asarray(planes, dtype=np.float64)[ly, lx]
             mx, my = mismatch(plane, p, nv)
             mx = mx / tolerance
-            bil = (fx if dx else 1.0 - fx) * (fy if dy else 1.0 - fy)
+            bil = np.maximum(0.0, 1.0 - np.abs(dx - fx) / REACH) * np.maximum(0.0, 1.0 - np.abs(dy - fy) / REACH)
             fallback = FALLBACK / (1.0 + mx + my / (1.0 - MERGE_NORMAL_HI))
             taps.append((lx, ly, bil, agreement(mx, my), fallback))
     return taps, sky
