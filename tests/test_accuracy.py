@@ -183,7 +183,7 @@ def _fake_scene():
             r.scores[("rt", f)] = r.scores[("ss", f)] = {"mae": mae, "signed": mae, "rmse": mae, "p99": mae}
         return r
     results = [result(LSAO, dict(preset="low"), 10.0, 0.04, f) for f in ("inverse_square", "quadratic")]
-    results += [result(LSAO, dict(preset="high"), 40.0, 0.02, f) for f in ("inverse_square", "quadratic")]
+    results += [result(LSAO, dict(preset="medium"), 40.0, 0.02, f) for f in ("inverse_square", "quadratic")]
     results += [result(XEGTAO, dict(quality="high"), 5.0, 0.03), result(XEGTAO, dict(quality="ultra"), 8.0, 0.01),
                 result(HBAO_PLUS, dict(), 4.0, 0.08), result(HBAO_PLUS, dict(steps=8), 6.0, 0.01)]   # a tie
     return SceneData("fake", 2, np.ones((2, 2), bool), results, {}, {})
@@ -193,7 +193,7 @@ def test_equal_error_and_losses_read_the_measurements():
     from lsao_gl.bench import accuracy_tables as tables
     scene = _fake_scene()
     text = "\n".join(tables.equal_error([scene], "inverse_square"))
-    # XeGTAO high (0.03) lies between LSAO low (0.04, 10 ms) and high (0.02, 40 ms): in log-log,
+    # XeGTAO high (0.03) lies between LSAO low (0.04, 10 ms) and medium (0.02, 40 ms, the default): in log-log,
     # 10 * 4 ** (ln 0.75 / ln 0.5) = 17.8 ms
     assert "| fake | XeGTAO high | 0.0300 | 5.0 | 17.8 ms | 3.56x |" in text
     assert "| fake | XeGTAO ultra | 0.0100 | 8.0 | not reached: converges to 0.0200 | - |" in text

@@ -6,7 +6,7 @@ from .frontier import frontier, time_to_reach
 from .methods import HBAO_PLUS, XEGTAO, label
 from .tables import markdown_table
 
-DEFAULT = dict(preset="high")          # LSAO's default settings
+DEFAULT = dict(preset="medium")        # LSAO's default settings
 XEGTAO_DEFAULT = dict(quality="high")  # XeGTAO's default preset
 HBAO_PLUS_DEFAULT = dict()
 PEERS = (XEGTAO, HBAO_PLUS)

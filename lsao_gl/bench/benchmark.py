@@ -60,7 +60,8 @@ class _Bench:
         data = frame.depth if depth is None else depth
         tex = self.ctx.texture(size, 1, np.ascontiguousarray(data).tobytes(), dtype="f4")
         cls = MemoryFloorPass if memory_floor else LSAOPass
-        passes = [cls(self.ctx, size, **settings) for settings in variants]
+        # these sections time the line sweep and its stages themselves: at full resolution
+        passes = [cls(self.ctx, size, **{"resolution": 1.0, **settings}) for settings in variants]
         samples: list = [{} for _ in passes]
         try:
             for i in range(self.repeats + 1):
@@ -118,7 +119,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
     for size in resolutions:
         t = bench.measure(size, memory_floor=True, radius=RADIUS, **PAPER)
         for label, mode in (("default", {}), ("paper", PAPER)):
-            gpu_length = flow.gpu_segment_length(Settings(**mode), size, 0,      # what a large GPU would run
+            gpu_length = flow.gpu_segment_length(Settings(**{"resolution": 1.0, **mode}), size, 0,   # a large GPU's
                                                  int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"]))
             segmented, whole = bench.interleaved(size, [dict(radius=RADIUS, segment_length=gpu_length, **mode),
                                                         dict(radius=RADIUS, segment_length=WHOLE_LINES, **mode)])

@@ -55,13 +55,19 @@ def gpu_segment_length(settings: Settings, size, guard: int, limit: int = 2 ** 3
     return plan.length if plan.segmented else WHOLE_LINES
 
 
+# The default of the releases before the reduced resolution: full resolution, every texel swept.
+PREVIOUS = Settings(resolution=1.0, dense_occluders=True)
+
+
 def methods(size, guard: int, limit: int) -> list:
     """(label, pass class, keyword arguments): the flow's steps, then the presets and the peers."""
-    gpu_length = gpu_segment_length(Settings(), size, guard, limit)
-    steps = [(OLD, TapGatherPass, dict(settings=Settings(segment_length=gpu_length))),
-             ("+ whole lines on this device (automatic segments)", TapGatherPass, dict(settings=Settings())),
-             ("+ the pixel's own records (the default)", LSAOPass, dict(settings=Settings())),
-             ("+ receivers only (dense_occluders=False)", LSAOPass, dict(settings=Settings(dense_occluders=False)))]
+    gpu_length = gpu_segment_length(PREVIOUS, size, guard, limit)
+    steps = [(OLD, TapGatherPass, dict(settings=PREVIOUS.replace(segment_length=gpu_length))),
+             ("+ whole lines on this device (automatic segments)", TapGatherPass, dict(settings=PREVIOUS)),
+             ("+ the pixel's own records (the previous default)", LSAOPass, dict(settings=PREVIOUS)),
+             ("+ receivers only (dense_occluders=False)", LSAOPass,
+              dict(settings=PREVIOUS.replace(dense_occluders=False))),
+             ("+ half resolution (the default: preset medium)", LSAOPass, dict(settings=Settings()))]
     presets = [(f"LSAO {name}", LSAOPass, dict(settings=Settings.preset(name))) for name in PRESETS]
     peers = ([(f"XeGTAO {q}", XeGTAOPass, dict(quality=q)) for q in XEGTAO_PRESETS]
              + [("HBAO+ defaults", HBAOPlusPass, {}),
@@ -220,7 +226,8 @@ def work_and_bytes(ctx, size=BYTES_SIZE) -> tuple:
         gpu_length = gpu_segment_length(Settings(), size, guard, _block_limit(ctx))
         for label, settings in (("LSAO default, this device", Settings()),
                                 ("LSAO default, GPU segments", Settings(segment_length=gpu_length)),
-                                ("LSAO low", Settings.preset("low"))):
+                                ("LSAO fast", Settings.preset("fast")),
+                                ("LSAO previous default (full resolution)", PREVIOUS)):
             p = harness.open(LSAOPass, frame, settings=settings)
             p.count_work = True
             harness.once(p, frame)

@@ -24,7 +24,7 @@ from .peers import XEGTAO_PRESETS, HBAOPlusPass, XeGTAOPass
 from .tables import machine_description, markdown_table
 
 SIZES = ((1920, 1080), (3840, 2160))
-RUNS = ([(f"LSAO {p}", LSAOPass, dict(settings=Settings.preset(p))) for p in ("low", "medium", "high", "ultra")]
+RUNS = ([(f"LSAO {p}", LSAOPass, dict(settings=Settings.preset(p))) for p in ("fast", "low", "medium", "high", "ultra")]
         + [(f"XeGTAO {q}", XeGTAOPass, dict(quality=q)) for q in XEGTAO_PRESETS]
         + [("HBAO+ defaults", HBAOPlusPass, {}), ("HBAO 2008 8x8", HBAOPass, dict(directions=8, steps=8))])
 

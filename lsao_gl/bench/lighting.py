@@ -124,8 +124,8 @@ def run_lighting(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
         variants = {"default": ({}, None),
                     **{f"T={k:g}R": (dict(thickness=k * R), None) for k in THICKNESS_FACTORS},
                     "depth_tolerance 0.03": (dict(depth_tolerance=0.03), None),
-                    "bent normals": (dict(bent_normals=True), None),
-                    "specular occlusion": (dict(specular_occlusion=True), roughness),
+                    "bent normals": (dict(bent_normals=True, resolution=1.0), None),
+                    "specular occlusion": (dict(specular_occlusion=True, resolution=1.0), roughness),
                     "multi-bounce": (dict(multi_bounce=True), lambda f: dict(albedo=grey))}
         results = _timed_rounds(harness, frame, variants, rounds)
         m = frame.mask

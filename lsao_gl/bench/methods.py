@@ -53,8 +53,9 @@ def label(settings: dict) -> str:
     return text or "defaults"
 
 
-LSAO = Method("LSAO", LSAOPass, (dict(directions=4, line_spacing=2.0, sample_spacing=2), dict(preset="low"),
-                                 dict(preset="medium"), dict(preset="high"), dict(preset="ultra")), True, "tab:red")
+LSAO = Method("LSAO", LSAOPass, (dict(directions=4, line_spacing=2.0, sample_spacing=2), dict(preset="fast"),
+                                 dict(preset="low"), dict(preset="medium"), dict(preset="high"), dict(preset="ultra")),
+              True, "tab:red")
 LSAO_PAPER = Method("LSAO paper", LSAOPass, (dict(preset="paper"),), True, "tab:orange")
 # the horizon estimator at the default's other settings, and the default's direction counts
 LSAO_HORIZON = Method("LSAO horizon", LSAOPass, tuple(dict(directions=k, estimator="horizon") for k in (6, 8, 16)),

@@ -14,7 +14,7 @@ from .tables import markdown_table
 FACTORS = (1, 4, 16)
 PAIRS = (("LSAO horizon (high)", dict(settings=Settings.preset("high", estimator="horizon")), "HBAO 2008", HBAOPass,
           ((8, 8), (8, 16), (16, 16), (16, 32), (16, 64))),
-         ("LSAO default (high)", dict(settings=Settings.preset("high")), "slice march", SliceMarchPass,
+         ("LSAO high", dict(settings=Settings.preset("high")), "slice march", SliceMarchPass,
           ((4, 16), (8, 16), (8, 32), (16, 32), (16, 64))))
 QUICK_GRID = ((4, 8), (8, 16))
 

@@ -165,9 +165,14 @@ class Renderer:
 
     def _ask_outputs(self, mode: str) -> None:
         """The pass computes an optional output when the settings ask for it or the mode
-        shows it (and multi-bounce only where the G-buffer's albedo is drawn)."""
+        shows it (and multi-bounce only where the G-buffer's albedo is drawn); the bent-normal
+        and specular-occlusion views at full resolution."""
         wanted = {name: (getattr(self.settings, name) or mode == name) for name in OUTPUT_MODES}
         wanted["multi_bounce"] = mode == "multi_bounce"
+        # the bent-normal and specular views run the pass at full resolution (the upsample
+        # carries V only); every other view at the settings' own
+        full = wanted["bent_normals"] or wanted["specular_occlusion"]
+        wanted["resolution"] = 1.0 if full else self.settings.resolution
         if any(getattr(self.ao.settings, k) != v for k, v in wanted.items()):
             self.ao.update(**wanted)
 
