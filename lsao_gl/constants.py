@@ -56,6 +56,10 @@ MERGE_KERNELS = {2: (0.5, 1.0, 0.5), 4: (0.5, 1.0, 1.0, 1.0, 0.5)}
 UPSAMPLE_REACH = 2
 # A tap's weight where no tap agrees with the pixel's surface: far below any agreeing weight.
 UPSAMPLE_FALLBACK = 1.0e-6
+# A reduced texel whose centre's ray meets its chosen texel's tangent plane outside the depths of
+# the block's texels on it, by more than half their range plus this fraction of their distance,
+# lies past the surface's edge (horizon, near plane, silhouette): sky.
+EDGE_MARGIN = 1.0e-3
 
 # ---- line layout ---------------------------------------------------------------------------
 FIX_ONE = 1 << 16          # 16.16 fixed point of the line layout
@@ -97,7 +101,7 @@ def glsl_defines() -> dict:
     defines = {name: _literal(globals()[name]) for name in
                ("SKY_Z", "SKY_LIMIT", "FIXED_TANGENT", "STRAIGHT_SINE", "GRAZING_SLOPE", "GAUSS_NODE", "FIX_ONE",
                 "PLANE_CONTINUITY", "MERGE_PLANE_TOLERANCE", "MERGE_NORMAL_LO", "MERGE_NORMAL_HI",
-                "MERGE_ALONE", "UPSAMPLE_REACH", "UPSAMPLE_FALLBACK")}
+                "MERGE_ALONE", "UPSAMPLE_REACH", "UPSAMPLE_FALLBACK", "EDGE_MARGIN")}
     for prefix, table in (("BINDING_", STORAGE_BINDINGS), ("UNIT_", TEXTURE_UNITS), ("IMAGE_", IMAGE_UNITS),
                           ("BLOCK_", UNIFORM_BLOCKS)):
         defines.update({prefix + name: str(value) for name, value in table.items()})

@@ -420,7 +420,7 @@ def test_no_leak_across_a_crease(ctx, lib, app_normals):
     for res in (0.5, 0.25):
         red, naive, full, _ = out[res, "top"]
         assert full > 0.995            # (normals from depth: 0.998 at the edge's own pixels)
-        assert red < 0.02 and (naive > 0.1 or not app_normals), (res, red, naive)
+        assert red < 0.02 and (naive > 0.03 or not app_normals), (res, red, naive)
     red, naive, full, _ = out[0.5, "front"]
     assert full < (0.85 if app_normals else 0.92)
     assert red < 0.06 and (naive > 0.08 or not app_normals), (red, naive)

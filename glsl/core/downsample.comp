@@ -69,10 +69,9 @@ void main() {
 #if NORMALS
     ivec2 texel = first + ivec2(chosen % REDUCTION, chosen / REDUCTION);
     vec3 n = unit_normal(texel);
-    // view_position(centre, t) = a + t b (affine in t for both kinds of projection). The depths
-    // of the block's texels on the chosen texel's tangent plane bound its depth at the centre (a
-    // surface that spans the block interpolates them): no extrapolation along a plane seen
-    // edge-on, at a silhouette, floats the reduced texel off the surface.
+    // view_position(centre, t) = a + t b (affine in t for both kinds of projection): the centre's
+    // ray meets the chosen texel's tangent plane there. The depths of the block's texels on that
+    // plane bound it (a surface that spans the block interpolates them), to the tolerance.
     vec3 q = view_position_at(texel, zs[chosen]);
     float z_lo = zs[chosen], z_hi = zs[chosen];
     for (int i = 0; i < BLOCK; ++i) {
@@ -85,7 +84,22 @@ void main() {
     }
     vec3 a = view_position(centre, 0.0), b = view_position(centre, 1.0) - a;
     float facing = dot(b, n);
-    float zc = abs(facing) > 1.0e-6 ? dot(q - a, n) / facing : zs[chosen];
+    float zc = abs(facing) > 1.0e-6 ? dot(q - a, n) / facing : SKY_Z;
+    // The centre's ray meets the plane beyond the block's farthest texel on it, or before its
+    // nearest, by more than half their range (or not at all): the centre lies past the
+    // surface's edge (a floor receding to its horizon or cut by the near plane, a curved
+    // surface's silhouette), as a line's sample past a receding plane's horizon does (lines.glsl
+    // line_sample). It sees no surface: sky, not a texel floating off the real one.
+    // Only a block the surface covers in part can have its centre past the surface's edge: a
+    // covered one keeps its texel whatever its normal says (an app's normal-mapped normals).
+    float margin = 0.5 * (z_hi - z_lo) - EDGE_MARGIN * z_lo;
+    bool covered = on_surface == BLOCK;
+    if (!covered && (!(zc < 0.0) || zc < z_lo - margin || zc > z_hi + margin)) {
+        low_z[index] = SKY_Z;
+        imageStore(u_low_normals, low, vec4(0.0, 0.0, 1.0, 0.0));
+        imageStore(u_low_planes, low, vec4(0.0, 0.0, 0.0, SKY_Z));
+        return;
+    }
     zc = clamp(zc, z_lo, z_hi);
     low_z[index] = zc;
     imageStore(u_low_normals, low, vec4(n, 0.0));

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import (MERGE_NORMAL_HI, MERGE_NORMAL_LO, MERGE_PLANE_TOLERANCE, SKY_LIMIT, SKY_Z,
-                         UPSAMPLE_FALLBACK as FALLBACK, UPSAMPLE_REACH as REACH)
+                         EDGE_MARGIN, UPSAMPLE_FALLBACK as FALLBACK, UPSAMPLE_REACH as REACH)
 from ..projection import Projection
 from ..reduced import reduced_layout
 
@@ -161,7 +161,12 @@ def downsample(view_z, normals, projection, n: int, depth_tolerance: float, guar
         z_lo = np.minimum(np.min(np.where(on_plane, zs, np.inf), axis=-1), z_chosen)
         z_hi = np.maximum(np.max(np.where(on_plane, zs, -np.inf), axis=-1), z_chosen)
         with np.errstate(invalid="ignore", divide="ignore"):
-            zc = np.where(np.abs(facing) > 1.0e-6, np.sum((q - a) * nv, axis=-1) / facing, z_chosen)
+            zc = np.where(np.abs(facing) > 1.0e-6, np.sum((q - a) * nv, axis=-1) / facing, np.inf)
+            # the centre's ray meets the plane past the depths of the block's texels on it: sky
+            margin = 0.5 * (z_hi - z_lo) - EDGE_MARGIN * z_lo
+            covered = on.sum(axis=-1) == n * n      # (a covered block keeps its texel)
+            beyond = ~covered & (~(zc < 0.0) | (zc < z_lo - margin) | (zc > z_hi + margin))
+        block_sky = block_sky | beyond
         zc = np.where(block_sky, 0.0, np.clip(zc, z_lo, z_hi))     # (sky blocks: replaced below)
         centre = view_position(centre_x, centre_y, zc, proj, (iw, ih))
         planes = np.concatenate([nv, -np.sum(nv * centre, axis=-1, keepdims=True)], axis=-1)
