@@ -41,3 +41,23 @@ def no_gl_errors(request):
     if "ctx" in request.fixturenames:
         error = request.getfixturevalue("ctx").error
         assert error == "GL_NO_ERROR", f"GL error left by {request.node.nodeid}: {error}"
+
+
+# The previous default: the line sweep at full resolution, every texel between a set's receivers
+# swept. The modules that check the sweep, gather and reconstruction themselves (against the
+# float64 twin, analytic integrals, segments, dispatch limits) run with these as the Settings
+# defaults; the reduced path has tests/test_reduced.py.
+FULL_RESOLUTION = dict(resolution=1.0, dense_occluders=True)
+
+
+@pytest.fixture
+def full_resolution_defaults():
+    """``lsao_gl.Settings()`` (and every pass built without those settings) at
+    :data:`FULL_RESOLUTION` for the test (its own patch: a test's ``monkeypatch.undo()`` keeps it)."""
+    import dataclasses
+    from lsao_gl.settings import Settings
+    defaults = tuple(FULL_RESOLUTION.get(f.name, f.default) for f in dataclasses.fields(Settings))
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(Settings.__init__, "__defaults__", defaults)
+        assert Settings().resolution == 1.0
+        yield

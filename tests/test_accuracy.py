@@ -133,7 +133,8 @@ def test_lsao_error_falls_as_k_grows(ctx):
     frame = analytic.demo_scene().render(analytic.default_camera(size), size)
     ref = run(ctx, RayMarchReference, frame, radius=0.5, azimuths=16, elevations=8, steps=64)
     errs = [np.abs(lsao_gl.ambient_obscurance(frame.depth, frame.projection, normals=frame.normals, radius=0.5,
-                                              directions=k, ctx=ctx) - ref).mean() for k in (4, 8, 16, 32)]
+                                              directions=k, resolution=1.0, ctx=ctx) - ref).mean()
+            for k in (4, 8, 16, 32)]
     assert all(a >= b - 5e-4 for a, b in zip(errs, errs[1:])), errs
     assert errs[-1] < errs[0]
 

@@ -6,6 +6,9 @@ import lsao_gl
 from lsao_gl.testing import analytic
 from lsao_gl.projection import perspective
 
+# the full-resolution sweep itself (conftest.FULL_RESOLUTION)
+pytestmark = pytest.mark.usefixtures("full_resolution_defaults")
+
 TILTS = [0, 20, 40, 60, 70, 80, 85]
 
 

@@ -18,7 +18,9 @@ SMALL = ["--size", "64x40", "--quiet"]
 
 def test_render_demo_png_and_exr(tmp_path, ctx):
     png, exr = tmp_path / "lit.png", tmp_path / "lit.exr"
-    assert cli.main(["render", "--demo", *SMALL, "--out", str(png), "--out", str(exr), "--extra-channels"]) == 0
+    # full resolution: at 64x40 the default's half (32x20) leaves the courtyard's AO faint
+    assert cli.main(["render", "--demo", *SMALL, "--preset", "high", "--out", str(png), "--out", str(exr),
+                     "--extra-channels"]) == 0
     image = np.asarray(Image.open(png))
     assert image.shape == (40, 64, 3) and image.dtype == np.uint8 and image.std() > 5
     channels = load_exr(exr)
@@ -60,7 +62,7 @@ def test_exr_colour_is_linear_in_visibility(tmp_path, ctx):
     # lit = albedo * (ambient * V + sun * n.l): on one flat material, linear radiance is an affine
     # function of the AO channel's V. Display-encoded values are not.
     lit, flat = tmp_path / "lit.exr", tmp_path / "flat.exr"
-    argv = ["render", "--demo", "--size", "96x60", "--quiet", "--pitch", "40"]
+    argv = ["render", "--demo", "--size", "96x60", "--quiet", "--pitch", "40", "--preset", "high"]
     assert cli.main([*argv, "--out", str(lit), "--out", str(tmp_path / "lit.png"), "--extra-channels"]) == 0
     assert cli.main([*argv, "--mode", "lit_no_ao", "--out", str(flat)]) == 0
     with_ao, without = load_exr(lit), load_exr(flat)
@@ -146,7 +148,7 @@ def _one_line_error(argv, capsys) -> str:
     (["--radius", "nan"], "radius must be in (0.0, inf), got nan"),
     (["--radius", "inf"], "radius must be in (0.0, inf), got inf"),
     (["--stack-capacity", "1"], "stack_capacity"),
-    (["--preset", "fast"], "argument --preset: invalid choice"),
+    (["--preset", "quick"], "argument --preset: invalid choice"),
     (["--preset", "ultra", "--directions", "9"], "directions must be even"),
     (["--demo", "scene.obj"], "give either --demo or a scene file (scene.obj)"),
     (["--extra-channels"], "--extra-channels adds channels to EXR files"),

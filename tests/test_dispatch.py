@@ -12,6 +12,9 @@ from lsao_gl.bench.baselines import HBAOPass
 from lsao_gl.projection import perspective
 from lsao_gl.testing import analytic
 
+# the full-resolution sweep itself (conftest.FULL_RESOLUTION)
+pytestmark = pytest.mark.usefixtures("full_resolution_defaults")
+
 
 def _run_checked(ctx, make, depth, projection, normals=None):
     h, w = depth.shape

@@ -108,7 +108,7 @@ def _effect_in_a_window(ctx, app_target):
     projection = lsao_gl.perspective(60, 64 / 40, 0.5, 100)
     app_target.use()
     ctx.viewport = (1, 2, 3, 4)
-    with AOEffect(window, radius=1.0, guard_band=4) as effect:
+    with AOEffect(window, radius=1.0, guard_band=4, resolution=1.0, dense_occluders=True) as effect:   # as measured
         assert effect.depth.size == (72, 48) and effect.visibility.size == (64, 40)
         _depth_of_a_tilted_plane(ctx, effect, projection)
         assert ctx.fbo is app_target and ctx.viewport == (1, 2, 3, 4)      # the app's framebuffer and viewport
@@ -121,7 +121,7 @@ def _effect_in_a_window(ctx, app_target):
         _depth_of_a_tilted_plane(ctx, effect, projection)
         assert effect.depth.size == (104, 58)
         v = np.frombuffer(effect.run(projection).read(), np.float32).reshape(50, 96)
-        fresh = AOEffect(window, radius=1.0, guard_band=4)
+        fresh = AOEffect(window, radius=1.0, guard_band=4, resolution=1.0, dense_occluders=True)
         _depth_of_a_tilted_plane(ctx, fresh, projection)
         same = np.frombuffer(fresh.run(projection).read(), np.float32).reshape(50, 96)
         fresh.release()

@@ -9,6 +9,9 @@ import lsao_gl
 from lsao_gl.lsao_pass import LSAOPass
 from lsao_gl.testing import analytic, numpy_twin
 
+# the full-resolution sweep itself (conftest.FULL_RESOLUTION)
+pytestmark = pytest.mark.usefixtures("full_resolution_defaults")
+
 OPTIONS = dict(bent_normals=True, multi_bounce=True, specular_occlusion=True)
 
 

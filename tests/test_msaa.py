@@ -9,6 +9,9 @@ from lsao_gl import glstate
 from lsao_gl.constants import TEXTURE_UNITS
 from lsao_gl.projection import Projection
 
+# the full-resolution sweep itself (conftest.FULL_RESOLUTION)
+pytestmark = pytest.mark.usefixtures("full_resolution_defaults")
+
 SIZE = (128, 96)
 _VERTEX = """#version 430
 uniform mat4 u_mvp; uniform mat4 u_view; in vec3 in_position; centroid out float v_depth;

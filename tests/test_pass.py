@@ -103,12 +103,16 @@ def test_ambient_obscurance_from_worker_threads(demo_frame):
 @pytest.mark.parametrize("size", [(1, 1), (1, 17), (17, 1), (2, 3), (13, 7), (31, 29), (97, 5)])
 def test_odd_sizes(ctx, size):
     frame = analytic.demo_scene().render(analytic.default_camera(size), size)
-    v = lsao_gl.ambient_obscurance(frame.depth, frame.projection, ctx=ctx)
+    full = lsao_gl.Settings(resolution=1.0, dense_occluders=True)
+    v = lsao_gl.ambient_obscurance(frame.depth, frame.projection, ctx=ctx, settings=full)
     assert v.shape == (size[1], size[0])
     assert np.isfinite(v).all() and v.min() >= 0 and v.max() <= 1
-    ref = numpy_twin.reference_obscurance(numpy_twin.linearize(frame.depth, frame.projection), frame.projection,
-                                       lsao_gl.Settings())
+    ref = numpy_twin.reference_obscurance(numpy_twin.linearize(frame.depth, frame.projection), frame.projection, full)
     assert np.abs(v - ref).max() < 1e-4
+    for resolution in (0.5, 0.25):      # the reduced pass at these sizes (its stages: tests/test_reduced.py)
+        v = lsao_gl.ambient_obscurance(frame.depth, frame.projection, ctx=ctx, resolution=resolution)
+        assert v.shape == (size[1], size[0])
+        assert np.isfinite(v).all() and v.min() >= 0 and v.max() <= 1
 
 
 @pytest.mark.parametrize("k", [2, 4, 6, 8, 12, 16, 24, 32, 48, 64])
@@ -208,13 +212,14 @@ def test_presets_run_and_are_ordered_by_work(ctx):
     # spacing)). Their measured prices are in docs/accuracy.md, not asserted here.
     frame = analytic.demo_scene().render(analytic.default_camera((64, 48)), (64, 48))
     work = {}
-    for name in ("low", "medium", "high", "ultra", "paper"):
+    for name in ("fast", "low", "medium", "high", "ultra", "paper"):
         s = lsao_gl.Settings.preset(name)
         v = lsao_gl.ambient_obscurance(frame.depth, frame.projection, ctx=ctx, **dataclasses.asdict(s))
         assert np.isfinite(v).all() and v.min() < 0.95
-        work[name] = s.directions / (s.line_spacing * s.sample_spacing)
-    assert work["low"] < work["medium"] < work["high"] < work["ultra"]
-    assert lsao_gl.Settings.preset("high") == lsao_gl.Settings()
+        # line samples per output pixel: orientations over the spacings, at the reduced size
+        work[name] = s.directions * s.resolution ** 2 * s.samples_per_receiver / (s.line_spacing * s.sample_spacing)
+    assert work["fast"] < work["low"] < work["medium"] < work["high"] < work["ultra"]
+    assert lsao_gl.Settings.preset("medium") == lsao_gl.Settings()
     assert lsao_gl.Settings.preset("low", radius=2.0).radius == 2.0
     with pytest.raises(ValueError, match="unknown preset"):
         lsao_gl.Settings.preset("extreme")

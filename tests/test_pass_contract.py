@@ -200,7 +200,7 @@ def test_paper_estimator_darkens_only_beyond_its_fixed_tangent(ctx):
     # texels darker than 0.99 lie at 65 to 81 degrees; every texel below 55 degrees is >= 0.9986).
     # The shaders match the float64 twin there; the estimators with normals see it open.
     frame = _pitched_floor()
-    s = lsao_gl.Settings(estimator="paper", radius=1.7055)
+    s = lsao_gl.Settings(estimator="paper", radius=1.7055, resolution=1.0, dense_occluders=True)
     v = lsao_gl.ambient_obscurance(frame.depth, frame.projection, settings=s, ctx=ctx)
     twin = numpy_twin.reference_obscurance(numpy_twin.linearize(frame.depth, frame.projection), frame.projection, s)
     assert np.abs(v - twin).max() < 1e-6
@@ -244,7 +244,7 @@ def test_every_method_after_release_is_one_runtime_error(ctx):
 def test_visibility_texture_survives_a_rebuilding_update(ctx, demo_frame):
     h, w = demo_frame.depth.shape
     depth = _texture(ctx, demo_frame.depth)
-    with lsao_gl.LSAOPass(ctx, (w, h)) as p:
+    with lsao_gl.LSAOPass(ctx, (w, h), resolution=1.0) as p:
         held = p.run(depth, demo_frame.projection, linear_depth=False)
         p.update(directions=16, interleave=4, bent_normals=True)       # layout: everything else rebuilt
         assert p.visibility is held and glstate.alive(held)
@@ -358,7 +358,8 @@ def test_frame_takes_numpy_integers_and_refuses_huge_ones(ctx, demo_frame):
 def test_ambient_obscurance_names_the_pass_for_lighting_outputs(option):
     # It used to say "pass run(..., albedo=texture)", an argument this function does not have.
     with pytest.raises(ValueError) as info:
-        lsao_gl.ambient_obscurance(np.full((16, 16), 0.5, np.float32), PROJ, ctx=object(), **{option: True})
+        lsao_gl.ambient_obscurance(np.full((16, 16), 0.5, np.float32), PROJ, ctx=object(), resolution=1.0,
+                                   **{option: True})
     assert f"LSAOPass(ctx, size, {option}=True)" in str(info.value)
 
 

@@ -6,6 +6,9 @@ import lsao_gl
 from lsao_gl.testing import analytic, numpy_twin
 from lsao_gl.projection import orthographic, with_guard_band
 
+# the full-resolution sweep itself (conftest.FULL_RESOLUTION)
+pytestmark = pytest.mark.usefixtures("full_resolution_defaults")
+
 CASES = [
     dict(),
     dict(directions=4),

@@ -9,6 +9,9 @@ from lsao_gl.projection import orthographic, perspective, with_guard_band
 from lsao_gl.settings import WHOLE_LINES
 from lsao_gl.testing import analytic
 
+# the full-resolution sweep itself (conftest.FULL_RESOLUTION)
+pytestmark = pytest.mark.usefixtures("full_resolution_defaults")
+
 # Equal up to float32 rounding: the state stage and the segments run the same arithmetic in the
 # same order as the whole-line walk (measured: bit-identical on llvmpipe).
 TOLERANCE = 1e-4

@@ -9,6 +9,9 @@ import lsao_gl
 from lsao_gl.testing import analytic, numpy_twin
 from lsao_gl.projection import perspective, with_guard_band
 
+# the full-resolution sweep itself (conftest.FULL_RESOLUTION)
+pytestmark = pytest.mark.usefixtures("full_resolution_defaults")
+
 
 def _ok(v):
     return np.isfinite(v).all() and v.min() >= 0.0 and v.max() <= 1.0

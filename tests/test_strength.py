@@ -6,6 +6,9 @@ import pytest
 import lsao_gl
 from lsao_gl.lsao_pass import LSAOPass
 
+# the full-resolution sweep itself (conftest.FULL_RESOLUTION)
+pytestmark = pytest.mark.usefixtures("full_resolution_defaults")
+
 
 def _textures(ctx, frame):
     h, w = frame.depth.shape

@@ -76,8 +76,8 @@ def test_signals_close_the_viewer_cleanly():
         status, seconds = facts[name]
         assert status == 128 + getattr(signal, name)          # 130, 143: as shells report a signal
         assert seconds < 2.0                                  # while idle in wait_events, at once
-    low = lsao_gl.PRESETS["low"]
-    assert facts["preset_low"] == [low["directions"], low["line_spacing"], low["sample_spacing"], low["stack_capacity"]]
+    low = lsao_gl.Settings.preset("low")
+    assert facts["preset_low"] == [low.directions, low.line_spacing, low.sample_spacing, low.stack_capacity]
     assert facts["handlers_restored"] and "Traceback" not in stderr and "Exception ignored" not in stderr, (facts, stderr)
 
 
