@@ -35,7 +35,7 @@ def headline(scenes, falloff: str) -> list:
             r = best_radius(s, peer, settings, falloff)
             cells.append(f"{_cell(r.score('rt', falloff))} at {r.settings.get('radius_scale', 1.0):g} R" if r else "-")
         rows.append(cells)
-    return markdown_table(["scene", "LSAO default (high)", "XeGTAO High", "HBAO+ defaults",
+    return markdown_table(["scene", "LSAO default (medium)", "XeGTAO High", "HBAO+ defaults",
                            "XeGTAO High, best of 1 / 1.5 / 2 / 3 R", "HBAO+, best of 1 / 1.5 / 2 / 3 R"], rows)
 
 
