@@ -85,7 +85,7 @@ def test_viewer_arguments_fail_in_one_line(tmp_path):
     a_file = tmp_path / "file.txt"
     a_file.write_text("x")
     for argv, words in ((["--size", "-5x10"], "argument --size: width and height must be 1..8192"),
-                        (["--preset", "fast"], "argument --preset: invalid choice"),
+                        (["--preset", "quick"], "argument --preset: invalid choice"),
                         (["--screenshot-dir", str(a_file / "shots")],
                          f"--screenshot-dir {a_file / 'shots'}: {a_file} is a file, not a folder")):
         run = subprocess.run([sys.executable, "-m", "lsao_gl.viewer.app", *argv], capture_output=True, text=True,
