@@ -27,6 +27,9 @@ DEPTH = np.full((16, 16), 0.5, np.float32)
     (dict(guard_band=-1), ValueError, "guard_band"),
     (dict(depth_tolerance=0.0), ValueError, "depth_tolerance"),
     (dict(interleave=3), ValueError, "interleave"),
+    (dict(resolution=0.3), ValueError, "resolution must be one of"),
+    (dict(resolution=True), ValueError, "resolution must be one of"),
+    (dict(bent_normals=True), ValueError, "need resolution=1.0"),
     (dict(interleave=True), ValueError, "interleave"),
     (dict(colour="red"), TypeError, "unknown"),
 ])
