@@ -206,11 +206,13 @@ class Settings:
 # and docs/stability.md (the default): "medium" (the Settings defaults) is K = 8 in 2x2 sets at
 # half resolution, receivers only; K = 6 there measured the same error for 0.9x its time but
 # flickers more (stability 0.0030 against 0.0026, where the full-resolution pass has 0.0027).
+# "high" is the previous default (full resolution, every texel): K = 6 with receivers only there
+# measured less error on the courtyard but grazing streaks of 0.0041 (docs/spokes.md's floor: 0.003).
 PRESETS = {
     "fast": dict(resolution=0.25),
     "low": dict(directions=6),
     "medium": dict(),
-    "high": dict(resolution=1.0, directions=6),
+    "high": dict(resolution=1.0, dense_occluders=True),
     "ultra": dict(resolution=1.0, directions=16, stack_capacity=32, dense_occluders=True),
     "paper": dict(resolution=1.0, directions=16, estimator="paper", occluders="largest", interleave=1),
 }
