@@ -113,8 +113,10 @@ def test_threads_borrow_contexts_so_memory_levels_off(demo_frame):
         for t in workers:
             t.join()
 
-    for _ in range(4):          # warm up: the pool's contexts, their compiled shaders, the allocator
-        round_of()
+    # warm up: every context the pool keeps (at most 8 idle: 8 threads at once borrow 8), their
+    # compiled shaders (the half-resolution default compiles 7 programs in each), the allocator
+    for _ in range(4):
+        round_of(8)
     created, start = getattr(functional, "CONTEXTS", None), rss_mb()
     created = created and created.created
     for _ in range(20):         # 80 threads more
