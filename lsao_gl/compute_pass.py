@@ -324,6 +324,7 @@ class ComputePass(abc.ABC):
         """Compute visibility into :attr:`visibility` and return it (see LSAOPass.run)."""
         self._check_alive("run")
         projection = Projection(projection)
+        self._projection = projection     # this run's (a reduced pass's frame is derived from it)
         linear = self.check_depth(depth, linear_depth)
         self.check_normals(normals)
         self._check_extra(normals)

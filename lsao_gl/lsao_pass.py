@@ -386,10 +386,6 @@ class LSAOPass(ComputePass):
         if self._checkpoints is not None:
             self._checkpoints.bind_to_storage_buffer(STORAGE_BINDINGS["CHECKPOINTS"])
 
-    def frame_values(self, projection) -> dict:
-        self._frame_projection = projection     # the reduced pass's frame is derived from it
-        return super().frame_values(projection)
-
     def _compute(self, normals) -> None:
         s = self.settings
         source = self._normal_source(normals)
@@ -403,7 +399,7 @@ class LSAOPass(ComputePass):
             self._stage("normals", from_depth, ((iw + 7) // 8, (ih + 7) // 8))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         if self.reduced is not None:
-            self.reduced.compute(source, normals, self._frame_projection)
+            self.reduced.compute(source, normals, self._projection)
         else:
             self._visibility(source, normals)
         if s.multi_bounce or s.specular_occlusion or s.strength != 1.0:

@@ -98,7 +98,8 @@ class ReducedResolution:
         if hasattr(inner, "count_work"):
             inner.count_work = outer.count_work
         inner.timings, inner.dispatches = {}, {}
-        inner._frame_block.write(FRAME.pack(inner.frame_values(projection.reframed(*self.ndc_scale))))
+        self.projection = projection.reframed(*self.ndc_scale)   # the reduced stages' frame
+        inner._frame_block.write(FRAME.pack(inner.frame_values(self.projection)))
         inner._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
         inner._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
         inner._compute(self._low_normals)

@@ -270,7 +270,7 @@ def test_reduced_texels_lie_at_their_blocks_centres(ctx, lib, res, ortho):
             with make_pass(ctx, size, shaders=lib, guard_band=guard, resolution=res) as p:
                 run_pass(p, depth, m, normals)
                 inner = p.reduced.inner
-                frame = inner._frame_projection           # the projection the reduced stages ran on
+                frame = p.reduced.projection       # the projection the reduced stages ran on
                 gpu = read_stages(p)
                 n = p.reduced.n
                 assert inner.input_size == rt.low_input_size(input_size, guard, n)

@@ -138,12 +138,8 @@ class ReducedPeer(_PeerPass):
     def allocated_bytes(self) -> dict:
         return {**super().allocated_bytes(), **self.reduced.allocated_bytes()}
 
-    def frame_values(self, projection) -> dict:
-        self._frame_projection = projection
-        return super().frame_values(projection)
-
     def _compute(self, normals) -> None:
-        self.reduced.compute(1, normals, self._frame_projection)
+        self.reduced.compute(1, normals, self._projection)
 
 
 class HBAOPlusPass(_PeerPass):
