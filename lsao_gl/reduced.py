@@ -6,7 +6,8 @@ Stages around a pass of the reduced size (the same pass class, its own line layo
 - ``downsample`` (glsl/core/downsample.comp): each n x n block of the input's view z becomes
   one texel of the reduced pass's input, in a checkerboard the block's nearest and its farthest
   surface, with that texel's normal (the app's, or those reconstructed from the full-resolution
-  depth), at the block's centre on that texel's tangent plane;
+  depth), at the block's centre on that texel's tangent plane, and that plane for the upsample
+  (glsl/core/planes.glsl, 8 bytes);
 - the reduced pass's own stages (its sweep, gather and reconstruction), on a projection whose
   NDC covers its texels (:meth:`lsao_gl.projection.Projection.reframed`);
 - ``upsample`` (glsl/core/upsample.comp): each output pixel takes the reduced V of the taps
@@ -58,7 +59,7 @@ class ReducedResolution:
         self.ndc_scale = (n * lw / iw, n * lh / ih)
         """How much wider and taller the reduced input's NDC square is (it may reach past the input)."""
         self._low_normals = outer.ctx.texture((lw, lh), 4, dtype="f4") if normals else None
-        self._low_planes = outer.ctx.texture((lw, lh), 4, dtype="f4")
+        self._low_planes = outer.ctx.texture((lw, lh), 2, dtype="u4")
 
     def release(self) -> None:
         self.inner.release()
@@ -71,7 +72,7 @@ class ReducedResolution:
         sizes = {f"reduced {k}": v for k, v in self.inner.allocated_bytes().items()}
         for name, texture in (("normals", self._low_normals), ("planes", self._low_planes)):
             if texture is not None:
-                sizes[f"reduced {name}"] = 16 * texture.width * texture.height
+                sizes[f"reduced {name}"] = texture.components * 4 * texture.width * texture.height
         return sizes
 
     def compute(self, source: int, normals, projection) -> None:
@@ -118,5 +119,15 @@ class ReducedResolution:
         ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
         inner.visibility.bind_to_image(IMAGE_UNITS["AUX"], read=True, write=False)
         outer._bind_output()
-        outer._set(up, {"u_low_output_size": inner.size, "u_low_guard": inner.guard_band})
-        outer._stage("upsample", up, outer._pixel_groups())
+        first, cells = self._cells()
+        outer._set(up, {"u_low_output_size": inner.size, "u_low_guard": inner.guard_band,
+                        "u_first_cell": first, "u_cells": cells})
+        outer._stage("upsample", up, tuple((c + 7) // 8 for c in cells))
+
+    def _cells(self) -> tuple:
+        """(first, count) of the upsample's cells per axis: cell b holds the output pixels whose
+        centre lies between reduced texel centres b and b + 1 (reduced input texels)."""
+        n, g = self.n, self.outer.guard_band
+        cell = lambda t: math.floor((t + 0.5) / n - 0.5)
+        first = tuple(cell(g) for _ in range(2))
+        return first, tuple(cell(g + v - 1) - f + 1 for v, f in zip(self.outer.size, first))

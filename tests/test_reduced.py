@@ -83,12 +83,13 @@ def read_stages(p) -> dict:
     r, inner = p.reduced, p.reduced.inner
     lw, lh = inner.input_size
     low_z = np.frombuffer(inner._view_z.read(), np.float32).reshape(lh, lw).astype(np.float64)
-    planes = np.frombuffer(r._low_planes.read(), np.float32).reshape(lh, lw, 4).astype(np.float64)
     normals = None
     if r._low_normals is not None:
         normals = np.frombuffer(r._low_normals.read(), np.float32).reshape(lh, lw, 4)[..., :3].astype(np.float64)
+    words = np.frombuffer(r._low_planes.read(), np.uint32).reshape(lh, lw, 2)
+    planes = rt.decode_planes(words, normals is not None)
     low_v = np.frombuffer(inner.visibility.read(), np.float32).reshape(inner.size[1], inner.size[0]).astype(np.float64)
-    return dict(low_z=np.where(rt.is_sky(low_z), np.nan, low_z), planes=planes, normals=normals, low_v=low_v,
+    return dict(low_z=np.where(rt.is_sky(low_z), np.nan, low_z), planes=planes, words=words, normals=normals, low_v=low_v,
                 low_guard=inner.guard_band, low_size=inner.size, n=r.n)
 
 
@@ -194,9 +195,18 @@ def test_downsample_and_upsample_match_the_twin(ctx, lib, case, kind, res, size,
         assert gpu["normals"] is None and low_n is None
     else:
         assert np.abs(gpu["normals"] - low_n).max() < REL
-    assert np.abs(gpu["planes"][..., :3] - planes[..., :3]).max() < REL
-    assert np.max(np.abs(gpu["planes"][~sky, 3] - planes[~sky, 3]) / np.abs(low_z[~sky])) < REL
-    assert np.array_equal(gpu["planes"][sky], np.broadcast_to(np.float32([0, 0, 0, SKY_Z]), (sky.sum(), 4)))
+    # the planes: the normal's 16-bit codes (one step apart where float32 and float64 round a
+    # tie differently), the offset of the stored normal
+    same = np.ones(sky.shape, bool)
+    if low_n is not None:
+        codes = np.stack([gpu["words"][..., 1] & 0xFFFF, gpu["words"][..., 1] >> 16], axis=-1).astype(np.int64)
+        own = rt.encode_normal(low_n)
+        assert np.abs(codes - own)[~sky].max() <= 1
+        same = (codes == own).all(axis=-1)
+        assert same[~sky].mean() > 0.9
+    assert np.abs(gpu["planes"][..., :3] - planes[..., :3])[~sky & same].max() < REL
+    assert np.max(np.abs(gpu["planes"][~sky & same, 3] - planes[~sky & same, 3]) / np.abs(low_z[~sky & same])) < REL
+    assert np.array_equal(gpu["planes"][sky], np.broadcast_to([0.0, 0.0, 0.0, SKY_Z], (sky.sum(), 4)))
     # the upsample, from the GPU's own planes and reduced V (isolating it), and from the twin's planes
     args = (m, gpu["n"], guard, gpu["low_guard"], gpu["low_size"])
     mine = rt.upsample(vz, n_in, gpu["planes"], gpu["low_v"], *args)
@@ -232,6 +242,7 @@ def test_the_twin_follows_the_shader_rules():
     for (j, i) in ((0, 1), (1, 1)):                  # the plane passes through the block centre's point
         q = rt.block_centre_position(i, j, low_z[j, i], m, 2, (5, 4))
         assert abs(planes[j, i, :3] @ q + planes[j, i, 3]) < 1e-12
+        assert np.linalg.norm(planes[j, i, :3] - low_n[j, i]) < 1e-4       # the stored (16-bit) normal
     assert np.array_equal(low_n[1, 0], [0.0, 0.0, 1.0])
     low_z, low_n, planes = rt.downsample(np.full((2, 2), np.nan), n[:2, :2], m, 2, 0.1)
     assert np.isnan(low_z).all() and np.array_equal(planes[0, 0], [0, 0, 0, SKY_Z])
@@ -608,7 +619,7 @@ def test_allocated_bytes_include_the_reduced_pass(ctx, lib):
         sizes = p.allocated_bytes()
         inner = p.reduced.inner
         lw, lh = inner.input_size
-        assert sizes["reduced planes"] == 16 * lw * lh
+        assert sizes["reduced planes"] == 8 * lw * lh
         assert sizes["reduced normals"] == 16 * lw * lh
         assert sizes["reduced view_z"] == 4 * lw * lh
         assert sizes["reduced visibility"] == 4 * inner.size[0] * inner.size[1]

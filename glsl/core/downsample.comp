@@ -11,7 +11,8 @@
 // depth is the chosen surface's there: where the centre's view ray meets the chosen texel's
 // tangent plane. The chosen texel's own depth, half an input texel away, would float the
 // reduced surface in front of the real one on every plane seen at a grazing angle, and lighten
-// every crease.
+// every crease. Its tangent plane, for the upsample, is the chosen texel's normal through that
+// point.
 //
 // NORMALS    0 none, 1 the app's normal texture, 2 the buffer of normals from depth
 #version 430
@@ -19,14 +20,15 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/view.glsl"
 
 #include "core/normals.glsl"
+#include "core/planes.glsl"
 layout(std430, binding = BINDING_LOW_Z) writeonly buffer LowZ { float low_z[]; };
 #if NORMALS
 layout(rgba32f, binding = IMAGE_AUX3) uniform writeonly image2D u_low_normals;   // the reduced pass reads a texture
 #endif
-// Per reduced texel, its tangent plane (n, -n.q) for the upsample's tests: one load there.
-// Without normals the plane z = q.z; sky a plane no point lies near.
-layout(rgba32f, binding = IMAGE_AUX2) uniform writeonly image2D u_low_planes;
+// Per reduced texel its tangent plane for the upsample's tests (core/planes.glsl): one load there.
+layout(rg32ui, binding = IMAGE_AUX2) uniform writeonly uimage2D u_low_planes;
 uniform ivec2 u_low_input_size;
+const uvec4 SKY_PLANE = uvec4(floatBitsToUint(SKY_Z), 0u, 0u, 0u);
 
 const int BLOCK = REDUCTION * REDUCTION;
 
@@ -49,7 +51,7 @@ void main() {
 #if NORMALS
         imageStore(u_low_normals, low, vec4(0.0, 0.0, 1.0, 0.0));
 #endif
-        imageStore(u_low_planes, low, vec4(0.0, 0.0, 0.0, SKY_Z));
+        imageStore(u_low_planes, low, SKY_PLANE);
         return;
     }
     // Every other block: the farthest texel on the nearest one's surface (within the depth
@@ -97,16 +99,18 @@ void main() {
     if (!covered && (!(zc < 0.0) || zc < z_lo - margin || zc > z_hi + margin)) {
         low_z[index] = SKY_Z;
         imageStore(u_low_normals, low, vec4(0.0, 0.0, 1.0, 0.0));
-        imageStore(u_low_planes, low, vec4(0.0, 0.0, 0.0, SKY_Z));
+        imageStore(u_low_planes, low, SKY_PLANE);
         return;
     }
     zc = clamp(zc, z_lo, z_hi);
     low_z[index] = zc;
     imageStore(u_low_normals, low, vec4(n, 0.0));
-    imageStore(u_low_planes, low, vec4(n, -dot(n, view_position(centre, zc))));
+    uint bits = encode_normal(n);
+    float w = -dot(decode_normal(bits), view_position(centre, zc));
+    imageStore(u_low_planes, low, uvec4(floatBitsToUint(w), bits, 0u, 0u));
 #else
     float zc = on_surface == BLOCK ? from_affine(affine_sum / float(BLOCK)) : zs[chosen];
     low_z[index] = zc;
-    imageStore(u_low_planes, low, vec4(0.0, 0.0, 1.0, -zc));
+    imageStore(u_low_planes, low, uvec4(floatBitsToUint(-zc), 0u, 0u, 0u));
 #endif
 }

@@ -1,18 +1,17 @@
 // Reduced resolution, out: each output pixel takes V from the 4 x 4 reduced texels around it,
 // weighted by a tent two reduced texels wide on either side times surface agreement, so that V
-// crosses neither
-// a depth discontinuity nor a crease: a tap counts only where the pixel lies on the tap's
-// tangent plane (within MERGE_PLANE_TOLERANCE of the pixel's view distance) and faces the same
-// way (the reconstruction's normal ramp); without normals, where its depth agrees within the
-// same tolerance. The tent is wider than a bilinear one so that a scene moving by a pixel does not
-// flicker at the reduced grid's period (docs/stability.md at half resolution: bilinear taps
-// flickered 1.2x as much as the full-resolution pass, this tent no more than it), and so that a
+// crosses neither a depth discontinuity nor a crease: a tap counts only where the pixel lies on
+// the tap's tangent plane (within MERGE_PLANE_TOLERANCE of the pixel's view distance) and faces
+// the same way (the reconstruction's normal ramp); without normals, where its depth agrees
+// within the same tolerance. The tent is wider than a bilinear one so that a scene moving by a
+// pixel does not flicker at the reduced grid's period (docs/stability.md at half resolution:
+// bilinear taps flickered 1.3x as much as this tent, one 1.5 texels wide 1.1x), and so that a
 // pixel beside a silhouette finds taps of its own surface beyond the blocks that kept the near
 // one (with 2 x 2 taps at a quarter resolution, floor pixels beside a box took the box's V).
 //
-// Each tap is two image loads: a workgroup sharing its footprint through shared memory would
-// make it a fraction of one, but llvmpipe runs a barrier as a switch between every invocation's
-// coroutine (7x the stage's time here).
+// One invocation per cell of the reduced grid (between four reduced texel centres): the
+// REDUCTION x REDUCTION output pixels in it have the same 4 x 4 taps, each loaded (a plane of
+// core/planes.glsl and a V: 12 bytes) and decoded once for all of them.
 //
 // NORMALS    0 none, 1 the app's normal texture, 2 the buffer of normals from depth
 #version 430
@@ -20,62 +19,78 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/view.glsl"
 
 #include "core/normals.glsl"
-// Each reduced texel's tangent plane (n, -n.q) (downsample.comp); sky: no point near.
-layout(rgba32f, binding = IMAGE_AUX2) uniform readonly image2D u_low_planes;
+#include "core/planes.glsl"
+// Per reduced input texel its tangent plane (downsample.comp); sky: a plane no point lies near.
+layout(rg32ui, binding = IMAGE_AUX2) uniform readonly uimage2D u_low_planes;
 layout(r32f, binding = IMAGE_AUX) uniform readonly image2D u_low_visibility;
 layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
 uniform ivec2 u_low_output_size;
-uniform int u_low_guard;
+uniform int u_low_guard;     // the reduced output's first texel: guard band / REDUCTION, rounded down
+uniform ivec2 u_cells;       // cells holding output pixels
+uniform ivec2 u_first_cell;  // the first one's lower left reduced texel, in reduced input texels
 
+const int TAP_SIDE = 2 * UPSAMPLE_REACH;
+const int TAPS = TAP_SIDE * TAP_SIDE;
 
-// How far a tap is from the pixel's surface (p, n): (p's distance from the tap's tangent plane
-// in units of `tolerance`, 1 - the cosine between their normals). Without normals the planes
-// are z = const: the depth difference.
-vec2 mismatch(vec4 plane, vec3 p, vec3 n, float tolerance) {
-#if NORMALS
-    return vec2(abs(dot(plane.xyz, p) + plane.w) / tolerance, 1.0 - dot(plane.xyz, n));
-#else
-    return vec2(abs(p.z + plane.w) / tolerance, 0.0);
-#endif
-}
-
-// 1 on the pixel's surface, falling to 0 off it (the reconstruction's plane and normal ramps).
+// 1 on the pixel's surface, falling to 0 off it (the reconstruction's plane and normal ramps);
+// m: the pixel's distance from the tap's tangent plane in units of the tolerance, and 1 - the
+// cosine between their normals.
 float agreement(vec2 m) {
     return max(0.0, 1.0 - m.x) * smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, 1.0 - m.y);
 }
 
 void main() {
-    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(pixel, u_output_size))) return;
-    ivec2 texel = pixel + u_guard;
-    float z = fetch_z(texel);
-    if (is_sky(z)) {
-        imageStore(u_visibility, pixel, vec4(1.0));
-        return;
+    ivec2 cell = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(cell, u_cells))) return;
+    // the cell's lower left reduced texel; taps past the reduced output repeat its edge (sky
+    // taps weigh 0 through their plane)
+    ivec2 base = u_first_cell + cell;
+    vec4 planes[TAPS];     // (normal, offset); without normals the plane z = -offset
+    float vs[TAPS];
+    for (int i = 0; i < TAPS; ++i) {
+        ivec2 at = base + ivec2(i % TAP_SIDE, i / TAP_SIDE) - (UPSAMPLE_REACH - 1) - u_low_guard;
+        at = clamp(at, ivec2(0), u_low_output_size - 1);      // in the reduced output
+        uvec2 plane = imageLoad(u_low_planes, at + u_low_guard).xy;
+#if NORMALS
+        planes[i] = vec4(decode_normal(plane.y), uintBitsToFloat(plane.x));
+#else
+        planes[i] = vec4(0.0, 0.0, 1.0, uintBitsToFloat(plane.x));
+#endif
+        vs[i] = imageLoad(u_low_visibility, at).r;
     }
-    vec3 p = view_position_at(texel, z);
-    vec3 n = unit_normal(texel);
-    float tolerance = MERGE_PLANE_TOLERANCE * length(p);
-    // the pixel's centre in reduced texel coordinates (centres at integers)
-    vec2 c = (vec2(texel) + 0.5) / float(REDUCTION) - 0.5;
-    ivec2 base = ivec2(floor(c));
-    vec2 f = c - vec2(base);
-    // taps past the reduced output repeat its edge (sky taps weigh 0 through their plane)
-    ivec2 lo = ivec2(u_low_guard), hi = lo + u_low_output_size - 1;
-    // A pixel that no tap agrees with (the far side of a silhouette whose blocks kept the near
-    // surface, a face narrower than a block) takes the least mismatched of them: the FALLBACK
-    // term, far below any agreeing tap's weight, decides only then.
-    float sum = 0.0, weight = 0.0;
-    for (int dy = 1 - UPSAMPLE_REACH; dy <= UPSAMPLE_REACH; ++dy) {
-        for (int dx = 1 - UPSAMPLE_REACH; dx <= UPSAMPLE_REACH; ++dx) {
-            ivec2 low = clamp(base + ivec2(dx, dy), lo, hi);
-            vec2 m = mismatch(imageLoad(u_low_planes, low), p, n, tolerance);
-            vec2 tent = max(vec2(0.0), 1.0 - abs(vec2(dx, dy) - f) / float(UPSAMPLE_REACH));
+    // the cell's pixels: input texels t with floor((t + 1/2) / REDUCTION - 1/2) = base
+    ivec2 first = base * REDUCTION + REDUCTION / 2;
+    for (int k = 0; k < REDUCTION * REDUCTION; ++k) {
+        ivec2 texel = first + ivec2(k % REDUCTION, k / REDUCTION);
+        ivec2 pixel = texel - u_guard;
+        if (any(lessThan(pixel, ivec2(0))) || any(greaterThanEqual(pixel, u_output_size))) continue;
+        float z = fetch_z(texel);
+        if (is_sky(z)) {
+            imageStore(u_visibility, pixel, vec4(1.0));
+            continue;
+        }
+        vec3 p = view_position_at(texel, z);
+        vec3 n = unit_normal(texel);
+        float inv_tolerance = 1.0 / (MERGE_PLANE_TOLERANCE * length(p));
+        // the pixel's centre from the cell's lower left texel, in reduced texels: within [0, 1)
+        vec2 f = (vec2(k % REDUCTION, k / REDUCTION) + 0.5) / float(REDUCTION);
+        // A pixel that no tap agrees with (the far side of a silhouette whose blocks kept the
+        // near surface, a face narrower than a block) takes the least mismatched of them: the
+        // FALLBACK term, far below any agreeing tap's weight, decides only then.
+        float sum = 0.0, weight = 0.0;
+        for (int i = 0; i < TAPS; ++i) {
+            vec2 d = vec2(i % TAP_SIDE, i / TAP_SIDE) - float(UPSAMPLE_REACH - 1);
+#if NORMALS
+            vec2 m = vec2(abs(dot(planes[i].xyz, p) + planes[i].w) * inv_tolerance, 1.0 - dot(planes[i].xyz, n));
+#else
+            vec2 m = vec2(abs(p.z + planes[i].w) * inv_tolerance, 0.0);
+#endif
+            vec2 tent = max(vec2(0.0), 1.0 - abs(d - f) / float(UPSAMPLE_REACH));
             float w = tent.x * tent.y * (agreement(m) + UPSAMPLE_FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI)));
-            sum += w * imageLoad(u_low_visibility, low - u_low_guard).r;
+            sum += w * vs[i];
             weight += w;
         }
+        // 0: every tap sky, or past the fallback's range
+        imageStore(u_visibility, pixel, vec4(weight > 0.0 ? sum / weight : 1.0));
     }
-    float v = weight > 0.0 ? sum / weight : 1.0;     // 0: every tap sky, or past the fallback's range
-    imageStore(u_visibility, pixel, vec4(v));
 }

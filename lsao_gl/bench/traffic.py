@@ -9,6 +9,8 @@ harness feeds every method R32F linear depth and RGB32F normals.
 """
 from __future__ import annotations
 
+import math
+
 from .. import segments
 from ..constants import MERGE_KERNELS
 from ..lsao_pass import LSAOPass
@@ -27,17 +29,17 @@ def _rw(read: float, written: float) -> tuple:
     return (int(read), int(written))
 
 
-PLANE = 16           # a reduced texel's tangent plane (rgba32f)
 REDUCED_NORMAL = 16  # a reduced texel's normal (rgba32f)
-UPSAMPLE_TAPS = 16   # glsl/core/upsample.comp: 4 x 4 reduced texels per output pixel
+PLANE = 8            # a reduced texel's tangent plane for the upsample (rg32ui, glsl/core/planes.glsl)
+UPSAMPLE_TAPS = 16   # glsl/core/upsample.comp: 4 x 4 taps (plane and V) per cell of the reduced grid
 
 
 def reduced_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float = 0.0) -> dict:
     """{stage: (read, written)} of a pass at a reduced resolution: its linearize (and normals)
     at the input size, the downsample (every input texel, and the chosen texel's normal, per
     reduced texel), the reduced pass's own stages (:func:`lsao_bytes` of ``p.reduced.inner``,
-    its non-sky pixels estimated as ``non_sky`` / n^2) and the upsample (per non-sky output
-    pixel its depth, normal and 16 taps of plane and V)."""
+    its non-sky pixels estimated as ``non_sky`` / n^2) and the upsample (per cell of the reduced
+    grid its 16 taps of plane and V, per output pixel its depth and, where not sky, its normal)."""
     inner = p.reduced.inner
     n = p.reduced.n
     n_in = p.input_size[0] * p.input_size[1]
@@ -52,7 +54,8 @@ def reduced_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: flo
     for stage, rw in lsao_bytes(inner, counts, non_sky // (n * n), checkpoint_depth).items():
         if stage != "linearize":     # the downsample wrote its view z
             out[stage] = rw
-    out["upsample"] = _rw(DEPTH * n_out + non_sky * (normal + UPSAMPLE_TAPS * (PLANE + DEPTH)), DEPTH * n_out)
+    cells = math.prod(p.reduced._cells()[1])
+    out["upsample"] = _rw(cells * UPSAMPLE_TAPS * (PLANE + DEPTH) + DEPTH * n_out + non_sky * normal, DEPTH * n_out)
     return out
 
 

@@ -22,8 +22,10 @@ Conventions (those of lsao_gl.testing.numpy_twin):
 
 Outputs: ``low_z`` (lh, lw), NaN for sky (the GPU stores SKY_Z); ``low_normals`` (lh, lw, 3)
 ((0, 0, 1) for sky) or None without normals; ``planes`` (lh, lw, 4), each reduced texel's
-tangent plane (n, -n.q) with the GPU's own sky plane (0, 0, 0, SKY_Z) (a finite value that no
-point lies near, as the upsample uses it).
+tangent plane (n, -n.q) as the upsample decodes it (glsl/core/planes.glsl: n quantized in 16-bit
+octahedral coordinates, :func:`quantize_normal`, q on that plane) with the GPU's own sky plane
+(0, 0, 0, SKY_Z) (a finite value that no point lies near); :func:`decode_planes` gives the
+same of the GPU's.
 """
 from __future__ import annotations
 
@@ -34,7 +36,7 @@ from ..constants import (MERGE_NORMAL_HI, MERGE_NORMAL_LO, MERGE_PLANE_TOLERANCE
 from ..projection import Projection
 from ..reduced import reduced_layout
 
-# core/upsample.comp's weight of a tap that does not agree, far below any agreeing one's.
+NORMAL_MAX = 32767     # core/planes.glsl: an octahedral code c is stored as c + NORMAL_MAX
 
 
 def is_sky(z) -> np.ndarray:
@@ -94,6 +96,47 @@ def block_centre_position(i, j, z, projection, n: int, input_size) -> np.ndarray
     reduced input) must give the same point."""
     i, j = np.asarray(i, dtype=np.float64), np.asarray(j, dtype=np.float64)
     return view_position(n * (i + 0.5), n * (j + 0.5), z, projection, input_size)
+
+
+def _sign_not_zero(v):
+    return np.where(v >= 0.0, 1.0, -1.0)
+
+
+def encode_normal(n) -> np.ndarray:
+    """core/planes.glsl encode_normal: (..., 2) octahedral codes (0 .. 2 NORMAL_MAX) of unit
+    normals (..., 3)."""
+    n = np.asarray(n, dtype=np.float64)
+    p = n[..., :2] / np.sum(np.abs(n), axis=-1, keepdims=True)
+    p = np.where(n[..., 2:3] < 0.0, (1.0 - np.abs(p[..., ::-1])) * _sign_not_zero(p), p)
+    return (np.round(np.clip(p, -1.0, 1.0) * NORMAL_MAX) + NORMAL_MAX).astype(np.int64)
+
+
+def decode_normal(codes) -> np.ndarray:
+    """core/planes.glsl decode_normal: the unit normals (..., 3) of octahedral codes (..., 2)."""
+    p = (np.asarray(codes, dtype=np.float64) - NORMAL_MAX) / NORMAL_MAX
+    n = np.concatenate([p, 1.0 - np.abs(p[..., :1]) - np.abs(p[..., 1:])], axis=-1)
+    folded = (1.0 - np.abs(n[..., 1::-1])) * _sign_not_zero(n[..., :2])
+    n[..., :2] = np.where(n[..., 2:3] < 0.0, folded, n[..., :2])
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def quantize_normal(n) -> np.ndarray:
+    """The normal a plane texel stores (encode, then decode)."""
+    return decode_normal(encode_normal(n))
+
+
+def decode_planes(words, normals: bool) -> np.ndarray:
+    """The planes (h, w, 4) the upsample decodes from the GPU's plane texels (h, w, 2) (uint32:
+    the offset's float bits, the normal's codes); sky (offset SKY_Z) as (0, 0, 0, SKY_Z)."""
+    words = np.asarray(words, dtype=np.uint32)
+    offset = words[..., 0].view(np.float32).astype(np.float64)
+    if normals:
+        bits = words[..., 1].astype(np.int64)
+        normal = decode_normal(np.stack([bits & 0xFFFF, bits >> 16], axis=-1))
+    else:
+        normal = np.broadcast_to([0.0, 0.0, 1.0], offset.shape + (3,))
+    planes = np.concatenate([normal, offset[..., None]], axis=-1)
+    return np.where((offset == np.float32(SKY_Z))[..., None], [0.0, 0.0, 0.0, SKY_Z], planes)
 
 
 def _affine(z, perspective: bool):
@@ -169,7 +212,8 @@ def downsample(view_z, normals, projection, n: int, depth_tolerance: float, guar
         block_sky = block_sky | beyond
         zc = np.where(block_sky, 0.0, np.clip(zc, z_lo, z_hi))     # (sky blocks: replaced below)
         centre = view_position(centre_x, centre_y, zc, proj, (iw, ih))
-        planes = np.concatenate([nv, -np.sum(nv * centre, axis=-1, keepdims=True)], axis=-1)
+        stored = quantize_normal(nv)
+        planes = np.concatenate([stored, -np.sum(stored * centre, axis=-1, keepdims=True)], axis=-1)
         low_normals = np.where(block_sky[..., None], [0.0, 0.0, 1.0], nv)
     zc = np.where(block_sky, np.nan, zc)
     planes = np.where(block_sky[..., None], [0.0, 0.0, 0.0, SKY_Z], planes)
@@ -199,7 +243,8 @@ def agreement(mx, my):
 def tap_weights(view_z, normals, planes, projection, n: int, guard: int, low_guard: int, low_output_size):
     """Per output pixel the upsample's 16 taps: (reduced input) indices (lx, ly), the tent weights
     (half-width REACH reduced texels) and the agreement and fallback terms, taps in the shader's
-    order (dy, dx) for dy, dx in -1..2 from the pixel's base. For tests and :func:`upsample`."""
+    order (dy, dx) for dy, dx in -1..2 from the pixel's base: the reduced texel at or left of
+    (below) its centre, the lower left of its cell. For tests and :func:`upsample`."""
     proj = Projection(projection)
     z_in = np.asarray(view_z, dtype=np.float64)
     ih, iw = z_in.shape
