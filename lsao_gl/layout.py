@@ -62,7 +62,6 @@ class Orientation:
     line_count: int
     first_line: int       # global index of line 0 (lines of all orientations are numbered in turn)
     step: tuple           # forward step between receivers in input texels (x, y)
-    weight: float
     cell: tuple = (0, 0)  # the sub-image: input texels (cell_x + n * x, cell_y + n * y), n = interleave
     sample_phase: int = 0  # receivers at sub-image major u = k * sample_spacing + sample_phase
     slot: int = 0          # index within its direction set: the record's slot
@@ -125,7 +124,7 @@ def orientations(directions: int, line_spacing: float, sample_spacing: int, inpu
                 step_minor = n * sample_spacing * slope / FIX_ONE
                 step = (n * sample_spacing, step_minor) if axis == 0 else (step_minor, n * sample_spacing)
                 result.append(Orientation(angle % math.pi, axis, slope, spacing, j_min * spacing + c0, line_count,
-                                          first, step, 1.0, (cell_x, cell_y), o_major % sample_spacing, i))
+                                          first, step, (cell_x, cell_y), o_major % sample_spacing, i))
                 first += line_count
     return result
 
@@ -136,7 +135,7 @@ def pack(orients: list) -> bytes:
     for i, o in enumerate(orients):
         a[i]["layout"] = (o.axis, o.slope, o.spacing, o.base)
         a[i]["extent"] = (o.line_count, o.first_line, 0, 0)
-        a[i]["direction"] = (o.step[0], o.step[1], o.weight, 0.0)
+        a[i]["direction"] = (o.step[0], o.step[1], 0.0, 0.0)
         a[i]["cell"] = (o.cell[0], o.cell[1], o.sample_phase, o.slot)
     return a.tobytes()
 

@@ -58,11 +58,13 @@ void main() {
     ivec2 cell = texel % INTERLEAVE;
     ivec2 sub = texel / INTERLEAVE;
     int set_start = (cell.y * INTERLEAVE + cell.x) * u_set_size;
+    // The orientations weigh the same (their directions are spaced evenly in angle).
     for (int slot = 0; slot < u_set_size; ++slot) {
+#if BENT_NORMALS || !UNIT_SPACING
+        // (unit spacing reads nothing of it but for bent normals: a load per slot and pixel
+        // that llvmpipe cannot share between lanes, 40 % of the stage there)
         Orientation o = orientations[set_start + slot];
-        ivec2 uv = o.layout_.x == 0 ? sub : sub.yx;
-        float line_spacing = float(o.layout_.z) / float(FIX_ONE);
-        int k0 = floor_div_near(uv.x - o.cell.z, u_sample_spacing);
+#endif
         vec2 sum = vec2(0.0);
         float weight = 0.0;
 #if BENT_NORMALS
@@ -82,6 +84,9 @@ void main() {
 #endif
         weight = 1.0;
 #else
+        ivec2 uv = o.layout_.x == 0 ? sub : sub.yx;
+        float line_spacing = float(o.layout_.z) / float(FIX_ONE);
+        int k0 = floor_div_near(uv.x - o.cell.z, u_sample_spacing);
         for (int dk = 0; dk < 2; ++dk) {
             int u = receiver_u(o, k0 + dk);
             float w_major = 1.0 - abs(float(u - uv.x)) / float(u_sample_spacing);
@@ -115,8 +120,8 @@ void main() {
 #endif
         // An orientation with no agreeing tap says nothing about this pixel: leave it out.
         if (weight > 0.0) {
-            obscurance += o.direction.z * sum.x / weight;
-            total_weight += o.direction.z * sum.y / weight;
+            obscurance += sum.x / weight;
+            total_weight += sum.y / weight;
 #if BENT_NORMALS
             // The forward sweep's side w at this pixel (the records hold its moment along it).
             // Slices are spaced evenly on screen, not in azimuth about e: off the image centre
@@ -126,7 +131,7 @@ void main() {
             vec3 t = normalize(vec3(o.direction.xy / (vec2(u_input_size) * u_proj_scale), 0.0));
             float te = dot(t, e);
             float azimuth = e.z / max(1.0 - te * te, 1.0e-6);
-            bent += o.direction.z * azimuth * (moments.x * e + moments.y * w_side) / weight;
+            bent += azimuth * (moments.x * e + moments.y * w_side) / weight;
 #endif
         }
     }

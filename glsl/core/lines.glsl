@@ -19,7 +19,7 @@
 struct Orientation {
     ivec4 layout_;     // (major axis 0=x 1=y, M, L, B)
     ivec4 extent;      // (line count, first global line index, unused, unused)
-    vec4 direction;    // (step between receivers x, y in input texels, weight, unused)
+    vec4 direction;    // (step between receivers x, y in input texels, unused, unused)
     ivec4 cell;        // (cell x, cell y, receiver phase, slot in the direction set)
 };
 

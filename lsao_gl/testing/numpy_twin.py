@@ -447,8 +447,8 @@ def _gather(orients, view_z, projection, settings, records):
                 wsum += w
         valid = wsum > 0
         safe = np.where(valid, wsum, 1.0)
-        obscurance += np.where(valid, o.weight * acc[..., 0] / safe, 0.0)
-        total += np.where(valid, o.weight * acc[..., 1] / safe, 0.0)
+        obscurance += np.where(valid, acc[..., 0] / safe, 0.0)
+        total += np.where(valid, acc[..., 1] / safe, 0.0)
         if bent_normals:
             # the forward side w at the pixel; slices are even on screen, not in azimuth about e
             q = projection.view_position(tx - o.step[0], ty - o.step[1], np.nan_to_num(z), (w_in, h_in)) - p
@@ -459,7 +459,7 @@ def _gather(orients, view_z, projection, settings, records):
             t /= np.linalg.norm(t)
             azimuth = e[..., 2] / np.maximum(1.0 - np.sum(e * t, -1) ** 2, 1e-6)
             vec = acc[..., 2:3] * e + acc[..., 3:4] * w_side
-            bent += np.where(valid[..., None], (o.weight * azimuth / safe)[..., None] * vec, 0.0)
+            bent += np.where(valid[..., None], (azimuth / safe)[..., None] * vec, 0.0)
     v = np.where(total > 0, 1.0 - obscurance / np.where(total > 0, total, 1.0), 1.0)
     v = np.where(np.isnan(z), 1.0, v)
     v = np.clip(v, 0.0, 1.0)
