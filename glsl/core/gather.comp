@@ -9,12 +9,18 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(std430, binding = BINDING_RECORDS) readonly buffer Records { Record records[]; };
 #if RECONSTRUCT
 // Interleaved direction sets: reconstruct.comp merges each pixel with its neighbours' sets. It
-// weighs each neighbour by its normal: stored beside its V, (n, V), one load there per
-// neighbour instead of a depth-derived or texture normal each time.
+// weighs each neighbour by its normal and depth: stored beside its V, (n, V) and z, two image
+// loads there per neighbour instead of a depth-derived or texture normal and a buffer load of
+// its depth (on llvmpipe a storage buffer load per lane costs about 4x an image load).
 #include "core/normals.glsl"
 layout(rgba32f, binding = IMAGE_AUX) uniform writeonly image2D u_unmerged;
+layout(r32f, binding = IMAGE_AUX2) uniform writeonly image2D u_unmerged_z;
 vec3 own_normal = vec3(0.0);
-void store(ivec2 pixel, float v) { imageStore(u_unmerged, pixel, vec4(own_normal, v)); }
+float own_z = 0.0;
+void store(ivec2 pixel, float v) {
+    imageStore(u_unmerged, pixel, vec4(own_normal, v));
+    imageStore(u_unmerged_z, pixel, vec4(own_z));
+}
 #if BENT_NORMALS
 layout(std430, binding = BINDING_BENT_NORMALS) writeonly buffer UnmergedBent { vec4 unmerged_bent[]; };
 void store_bent(ivec2 pixel, vec3 b) { unmerged_bent[pixel.y * u_output_size.x + pixel.x] = vec4(b, 0.0); }
@@ -37,6 +43,7 @@ void main() {
     float z = fetch_z(texel);
 #if RECONSTRUCT
     own_normal = is_sky(z) ? vec3(0.0) : unit_normal(texel);
+    own_z = z;
 #endif
     if (is_sky(z)) {
         store(pixel, 1.0);

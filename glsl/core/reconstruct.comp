@@ -11,8 +11,10 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/lines.glsl"
 
-// (n, V) per pixel from the gather: its unit normal (0 without normals) and its own set's V.
+// (n, V) per pixel from the gather: its unit normal (0 without normals) and its own set's V;
+// and its view z (sky: SKY_Z).
 layout(rgba32f, binding = IMAGE_AUX) uniform readonly image2D u_unmerged;
+layout(r32f, binding = IMAGE_AUX2) uniform readonly image2D u_unmerged_z;
 layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
 #if BENT_NORMALS
 // The bent normals merge with V's weights (xyz: view-space unit bent normal, w: V).
@@ -53,7 +55,7 @@ void main() {
             ivec2 q = pixel + ivec2(dx, dy);
             if ((dx == 0 && dy == 0) || any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, u_output_size)))
                 continue;
-            float qz = fetch_z(q + u_guard);
+            float qz = imageLoad(u_unmerged_z, q).r;
             if (is_sky(qz)) continue;
             vec3 d = view_position_at(q + u_guard, qz) - p;
             float w = kernel[dx + reach] * kernel[dy + reach];
