@@ -89,11 +89,11 @@ def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float 
     unit = s.line_spacing == 1 and s.sample_spacing == 1
     taps = 1 if unit else 4
     merged = s.interleave > 1
-    # merged: the gather also reads the pixel's normal and writes (n, V) for the reconstruction
+    # merged: the gather also reads the pixel's normal and writes (n, V) and z for the reconstruction
     out["gather"] = _rw(DEPTH * n_out + non_sky * (s.orientation_count * taps * (record + (0 if unit else DEPTH))
                                                    + (normal if merged else 0)),
-                        (UNMERGED if merged else DEPTH) * n_out)
-    if merged:     # each pixel's merge window: its depth and (n, V)
+                        ((UNMERGED + DEPTH) if merged else DEPTH) * n_out)
+    if merged:     # each pixel's merge window: (n, V) and z
         window = len(MERGE_KERNELS[s.interleave]) ** 2
         out["reconstruct"] = _rw(DEPTH * n_out + non_sky * window * (DEPTH + UNMERGED), DEPTH * n_out)
     return out
