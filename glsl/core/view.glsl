@@ -25,12 +25,10 @@ bool is_sky(float z) { return !(z < SKY_LIMIT); }   // also true for NaN
 // zeros checked on the host.
 #include "core/frame_block.glsl"
 
-// (Reciprocals of the uniforms rather than divisions: the compiler shares them between a
-// stage's calls; llvmpipe divides per lane otherwise, a sixth of the reconstruction's time.)
 vec3 view_position(vec2 texel_centre, float z) {
-    vec2 ndc = texel_centre * (2.0 / vec2(u_input_size)) - 1.0;
+    vec2 ndc = 2.0 * texel_centre / vec2(u_input_size) - 1.0;
     float w = u_proj_w.x * z + u_proj_w.y;
-    vec2 xy = (ndc * w - u_proj_shear * z - u_proj_offset) * (1.0 / u_proj_scale);
+    vec2 xy = (ndc * w - u_proj_shear * z - u_proj_offset) / u_proj_scale;
     return vec3(xy, z);
 }
 
