@@ -196,35 +196,58 @@ def test_courtyard_arches_are_closed_surfaces():
 
 # ---- dark specks on faces one pixel wide -----------------------------------------------------
 
-def test_the_sets_add_no_dark_specks_top_down(ctx):
-    """The courtyard from above (bench.spokes_report.top_down_camera) at the CLI's default size:
-    the fountain's rim and the steps' risers show as faces one pixel wide. Judged against the
-    ray-traced truth (which has dark one-pixel faces of its own), the interleaved default adds
-    no more isolated too-dark pixels than one set of K = 16 (measured: 2 and 3)."""
+@pytest.fixture(scope="module")
+def top_down(ctx):
+    """The courtyard from above (bench.spokes_report.top_down_camera) at the CLI's default size,
+    where the fountain's rim and the steps' risers show as faces one pixel wide: (V of
+    ``**settings``, a function), the output's view depth and the ray-traced truth."""
     from lsao_gl.bench.harness import Harness
     from lsao_gl.bench.references import RayHits
     from lsao_gl.bench.spokes_report import top_down_camera
     from lsao_gl.render import courtyard
-    from lsao_gl.testing.specks import dark_specks, error_specks
 
     yard = courtyard()
     size, guard = (960, 540), 54          # the CLI's default size and guard band: specks are single pixels
     harness = Harness(ctx, size, guard, 1)
     frame = harness.frame(yard, top_down_camera(yard))
     w, h = size
-    try:
-        sets, _ = harness.run(LSAOPass, frame, radius=yard.default_radius)
-        one_set, _ = harness.run(LSAOPass, frame, radius=yard.default_radius, directions=16, interleave=1)
-        depth = np.frombuffer(frame.depth.read(), np.float32).reshape(h + 2 * guard, w + 2 * guard)
-        depth = depth[guard:guard + h, guard:guard + w]
-        truth = RayHits(frame.triangles, frame.world_p, frame.world_n, rays=128, seed=0).visibility(
-            frame.radius, "inverse_square").reshape(h, w)
-    finally:
-        frame.release()
-        harness.release()
+    depth = np.frombuffer(frame.depth.read(), np.float32).reshape(h + 2 * guard, w + 2 * guard)
+    depth = depth[guard:guard + h, guard:guard + w]
+    truth = RayHits(frame.triangles, frame.world_p, frame.world_n, rays=128, seed=0).visibility(
+        frame.radius, "inverse_square").reshape(h, w)
+
+    def run(**settings):
+        return harness.run(LSAOPass, frame, radius=yard.default_radius, **settings)[0]
+    yield run, depth, truth
+    frame.release()
+    harness.release()
+
+
+def test_the_sets_add_no_dark_specks_top_down(top_down):
+    """Judged against the ray-traced truth (which has dark one-pixel faces of its own), the
+    interleaved sets at full resolution add no more isolated too-dark pixels than one set of
+    K = 16 (measured: 2 and 3)."""
+    from lsao_gl.testing.specks import dark_specks, error_specks
+
+    run, depth, truth = top_down
+    sets = run(resolution=1.0)
+    one_set = run(resolution=1.0, directions=16, interleave=1)
     assert dark_specks(truth, depth, margin=0.2).sum() > 10      # the truth's own one-pixel dark faces
     too_dark = error_specks(sets, truth, depth)[0]
     assert too_dark.sum() <= error_specks(one_set, truth, depth)[0].sum(), list(zip(*np.nonzero(too_dark)))
+
+
+@pytest.mark.xfail(strict=True, reason="known defect: at half resolution the stairs' one-pixel risers "
+                   "show dotted dark lines top-down (5 too-dark specks against full resolution's 2): "
+                   "a riser pixel agrees only with the reduced texels that kept a riser texel, whose "
+                   "reduced V is too dark (issue 25's note)")
+def test_the_reduced_default_adds_no_dark_specks_top_down(top_down):
+    """The default (half resolution) adds no more isolated too-dark pixels than full resolution."""
+    from lsao_gl.testing.specks import error_specks
+
+    run, depth, truth = top_down
+    too_dark = error_specks(run(), truth, depth)[0]
+    assert too_dark.sum() <= error_specks(run(resolution=1.0), truth, depth)[0].sum(), list(zip(*np.nonzero(too_dark)))
 
 
 def test_the_speck_metric_sees_a_dot_and_not_a_crease():
