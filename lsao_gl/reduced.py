@@ -119,12 +119,12 @@ class ReducedResolution:
         ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
         inner.visibility.bind_to_image(IMAGE_UNITS["AUX"], read=True, write=False)
         outer._bind_output()
-        first, cells = self._cells()
+        first, cells = self.upsample_cells()
         outer._set(up, {"u_low_output_size": inner.size, "u_low_guard": inner.guard_band,
                         "u_first_cell": first, "u_cells": cells})
         outer._stage("upsample", up, tuple((c + 7) // 8 for c in cells))
 
-    def _cells(self) -> tuple:
+    def upsample_cells(self) -> tuple:
         """(first, count) of the upsample's cells per axis: cell b holds the output pixels whose
         centre lies between reduced texel centres b and b + 1 (reduced input texels)."""
         n, g = self.n, self.outer.guard_band

@@ -72,12 +72,8 @@ void main() {
         vec3 p = view_position_at(texel, z);
         vec3 n = unit_normal(texel);
         float inv_tolerance = 1.0 / (MERGE_PLANE_TOLERANCE * length(p));
-        // the pixel's centre from the cell's lower left texel, in reduced texels: within [0, 1);
-        // the tent per axis at each tap's offset
+        // the pixel's centre from the cell's lower left texel, in reduced texels: within [0, 1)
         vec2 f = (vec2(k % REDUCTION, k / REDUCTION) + 0.5) / float(REDUCTION);
-        vec2 tents[TAP_SIDE];
-        for (int j = 0; j < TAP_SIDE; ++j)
-            tents[j] = max(vec2(0.0), 1.0 - abs(float(j - (UPSAMPLE_REACH - 1)) - f) / float(UPSAMPLE_REACH));
         // A pixel that no tap agrees with (the far side of a silhouette whose blocks kept the
         // near surface, a face narrower than a block) takes the least mismatched of them: the
         // FALLBACK term, far below any agreeing tap's weight, decides only then.
@@ -88,7 +84,9 @@ void main() {
 #else
             vec2 m = vec2(abs(p.z + planes[i].w) * inv_tolerance, 0.0);
 #endif
-            float w = tents[i % TAP_SIDE].x * tents[i / TAP_SIDE].y * (agreement(m) + UPSAMPLE_FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI)));
+            vec2 d = vec2(i % TAP_SIDE, i / TAP_SIDE) - float(UPSAMPLE_REACH - 1);
+            vec2 tent = max(vec2(0.0), 1.0 - abs(d - f) / float(UPSAMPLE_REACH));
+            float w = tent.x * tent.y * (agreement(m) + UPSAMPLE_FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI)));
             sum += w * vs[i];
             weight += w;
         }

@@ -54,7 +54,7 @@ def reduced_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: flo
     for stage, rw in lsao_bytes(inner, counts, non_sky // (n * n), checkpoint_depth).items():
         if stage != "linearize":     # the downsample wrote its view z
             out[stage] = rw
-    cells = math.prod(p.reduced._cells()[1])
+    cells = math.prod(p.reduced.upsample_cells()[1])
     out["upsample"] = _rw(cells * UPSAMPLE_TAPS * (PLANE + DEPTH) + DEPTH * n_out + non_sky * normal, DEPTH * n_out)
     return out
 
