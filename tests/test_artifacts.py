@@ -237,10 +237,11 @@ def test_the_sets_add_no_dark_specks_top_down(top_down):
     assert too_dark.sum() <= error_specks(one_set, truth, depth)[0].sum(), list(zip(*np.nonzero(too_dark)))
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: at half resolution the stairs' one-pixel risers "
-                   "show dotted dark lines top-down (5 too-dark specks against full resolution's 2): "
-                   "a riser pixel agrees only with the reduced texels that kept a riser texel, whose "
-                   "reduced V is too dark (issue 25's note)")
+@pytest.mark.xfail(strict=True, reason="known defect: at half resolution one pixel of a side face one "
+                   "pixel wide at a diagonal silhouette (960x540 top-down, row 328) is too dark (V 0.66 against "
+                   "the truth's 0.84; full resolution 0.70, just inside the speck margin): 2 too-dark specks "
+                   "against full resolution's 1. The stairs' dotted risers (5) are gone: the downsample keeps a "
+                   "far-side texel only where the block centre's ray meets its plane")
 def test_the_reduced_default_adds_no_dark_specks_top_down(top_down):
     """The default (half resolution) adds no more isolated too-dark pixels than full resolution."""
     from lsao_gl.testing.specks import error_specks

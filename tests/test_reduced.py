@@ -26,6 +26,7 @@ REL = 1e-5
 # view distance, so rounding moves a tap's weight by about 1e-5 (3e-5 held for the 4 taps of a
 # bilinear upsample; 4x the taps, 4x the bound)
 V_TOL = 1.2e-4
+WELL_AGREED = 0.05
 
 
 @pytest.fixture(scope="module")
@@ -212,14 +213,25 @@ def test_downsample_and_upsample_match_the_twin(ctx, lib, case, kind, res, size,
     mine = rt.upsample(vz, n_in, gpu["planes"], gpu["low_v"], *args)
     assert v.shape == mine.shape == (size[1], size[0])
     assert np.abs(v - mine).max() < V_TOL
-    assert np.abs(v - rt.upsample(vz, n_in, planes, gpu["low_v"], *args)).max() < V_TOL
+    # the twin's planes where its normal codes are the GPU's (elsewhere one step apart, as asserted
+    # above: a step moves an agreement on the normal ramp's slope by more than V_TOL), except at
+    # pixels whose only agreeing taps barely agree (a total under WELL_AGREED, more than 0: every
+    # agreement near the ramps' ends, where float32's rounding of a plane moves their ratio by far
+    # more than its own size; a total of 0 is the fallback's, smooth in the planes)
+    twin_planes = np.where(same[..., None], planes, gpu["planes"])
+    taps, _ = rt.tap_weights(vz, n_in, gpu["planes"], *args)
+    total = sum(bil * agree for _, _, bil, agree, _ in taps)
+    conditioned = (total == 0.0) | (total >= WELL_AGREED)
+    assert conditioned.mean() > 0.75
+    assert np.abs(v - rt.upsample(vz, n_in, twin_planes, gpu["low_v"], *args))[conditioned].max() < V_TOL
     assert gpu["low_v"].min() < 0.99 or case == "plane"      # something to carry across
 
 
 def test_the_twin_follows_the_shader_rules():
     """The twin's own rules on hand-made blocks, so that the twin cannot agree with a shader that
     drifted by drifting the same way: nearest = largest z, odd blocks the farthest within the
-    tolerance, ties to the first in row-major order, blocks past the edge sky, the no-normals
+    tolerance where the centre's ray meets its plane (else the nearest), ties to the first in
+    row-major order, blocks past the edge sky, the no-normals
     mean affine depth only when the whole block is on the surface; the upsample's fallback."""
     m = perspective(60.0, 1.0, 0.1, 100.0)
     z = np.full((4, 5), -5.0)
@@ -234,9 +246,18 @@ def test_the_twin_follows_the_shader_rules():
     assert low_z[0, 2] == -5.0 and low_z[1, 2] == -5.0     # half past the edge: the texels inside
     assert np.array_equal(planes[1, 0], [0.0, 0.0, 1.0, 5.1])
     n = np.broadcast_to([0.0, 0.0, 1.0], (4, 5, 3)).copy()
-    n[1, 2], n[1, 3], n[2, 2] = (0.0, 0.6, 0.8), (0.6, 0.0, 0.8), (0.0, -0.6, 0.8)
+    # texel (2, 1)'s plane tilted about the line from its point to block (1, 0)'s centre at its depth,
+    # so that the centre's ray meets it there
+    offset = rt.view_position(3.0, 1.0, -5.4, m, (5, 4)) - rt.view_position(2.5, 1.5, -5.4, m, (5, 4))
+    meets = np.array([offset[1], -offset[0], 0.5 * np.hypot(offset[0], offset[1])])
+    n[1, 2], n[1, 3], n[2, 2] = meets / np.linalg.norm(meets), (0.6, 0.0, 0.8), (0.0, -0.6, 0.8)
     low_z, low_n, planes = rt.downsample(z, n, m, 2, 0.1)
     assert np.array_equal(low_n[0, 1], n[1, 2])     # odd: the first of the two farthest, texel (2, 1)
+    assert low_z[0, 1] == pytest.approx(-5.4, rel=1e-12)
+    tilted = n.copy()
+    tilted[1, 2] = (0.0, 0.6, 0.8)                  # its plane misses the centre's ray: the nearest instead
+    low_z_t, low_n_t, _ = rt.downsample(z, tilted, m, 2, 0.1)
+    assert np.array_equal(low_n_t[0, 1], n[0, 2]) and low_z_t[0, 1] == pytest.approx(-5.0, rel=1e-12)   # the nearest's
     assert np.array_equal(low_n[1, 1], n[2, 2])     # even, four equal: the first, texel (2, 2)
     assert low_z[1, 0] == pytest.approx(-5.1, rel=1e-12)     # on the chosen plane z = -5.1
     for (j, i) in ((0, 1), (1, 1)):                  # the plane passes through the block centre's point
@@ -427,14 +448,16 @@ def test_no_leak_across_a_crease(ctx, lib, app_normals):
                         dict(top=top & dilate(front, 2), front=front & dilate(top, 2)), radius=1.0)
     # With normals from depth the full-resolution front face is lighter by its edge (0.90 in the
     # band, 0.81 with the app's): the faces differ too little there for the naive upsample to
-    # fail, so only the reduced result's bounds are asserted.
+    # fail, so only the reduced result's bounds are asserted. On the front face the naive
+    # upsample mixes little either way (0.03 with the app's normals: the blocks across the edge
+    # keep the top, whose V the front's own taps outweigh), so only the top shows a leak.
     for res in (0.5, 0.25):
         red, naive, full, _ = out[res, "top"]
         assert full > 0.995            # (normals from depth: 0.998 at the edge's own pixels)
         assert red < 0.02 and (naive > 0.03 or not app_normals), (res, red, naive)
     red, naive, full, _ = out[0.5, "front"]
     assert full < (0.85 if app_normals else 0.92)
-    assert red < 0.06 and (naive > 0.08 or not app_normals), (red, naive)
+    assert red < 0.06, (red, naive)
 
 
 @pytest.mark.parametrize("ortho", [False, True])

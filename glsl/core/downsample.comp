@@ -3,7 +3,8 @@
 // largest view z that is not sky), and in every other block of a checkerboard its farthest
 // surface within the depth tolerance of the nearest. Where a block holds two such surfaces (a
 // crease, a step: the treads between the risers of stairs seen at a grazing angle, a pole just
-// in front of a wall) both stay in the reduced image, so that the upsample finds taps on each.
+// in front of a wall) both stay in the reduced image, so that the upsample finds taps on each,
+// wherever the block's centre lies on the far one.
 // Across a silhouette (a gap beyond the tolerance) the near surface keeps every block: a far one
 // there would put a checkerboard into the silhouette that the reduced sweep walks along its
 // lines (dark smudges on the near side). An average would lie on no surface.
@@ -31,6 +32,38 @@ uniform ivec2 u_low_input_size;
 const uvec4 SKY_PLANE = uvec4(floatBitsToUint(SKY_Z), 0u, 0u, 0u);
 
 const int BLOCK = REDUCTION * REDUCTION;
+#if NORMALS
+// The chosen texel's tangent plane at the block's centre: its unit normal `n`, the view z `zc`
+// where the centre's ray meets it, and the range z_lo..z_hi of the block's texels on it.
+// view_position(centre, t) = a + t b (affine in t for both kinds of projection). The depths of
+// the block's texels on that plane bound it (a surface that spans the block interpolates them),
+// to the tolerance. False where the ray meets the plane beyond the block's farthest texel on it,
+// or before its nearest, by more than half their range (or not at all): the centre lies past
+// the surface's edge (a floor receding to its horizon or cut by the near plane, a curved
+// surface's silhouette, an edge-on face), as a line's sample past a receding plane's horizon
+// does (lines.glsl line_sample).
+bool plane_at_centre(ivec2 first, vec2 centre, float zs[BLOCK], int chosen, out vec3 n,
+                     out float z_lo, out float z_hi, out float zc) {
+    ivec2 texel = first + ivec2(chosen % REDUCTION, chosen / REDUCTION);
+    n = unit_normal(texel);
+    vec3 q = view_position_at(texel, zs[chosen]);
+    z_lo = zs[chosen];
+    z_hi = zs[chosen];
+    for (int i = 0; i < BLOCK; ++i) {
+        if (is_sky(zs[i])) continue;
+        vec3 qi = view_position_at(first + ivec2(i % REDUCTION, i / REDUCTION), zs[i]);
+        if (abs(dot(qi - q, n)) <= MERGE_PLANE_TOLERANCE * length(qi)) {
+            z_lo = min(z_lo, zs[i]);
+            z_hi = max(z_hi, zs[i]);
+        }
+    }
+    vec3 a = view_position(centre, 0.0), b = view_position(centre, 1.0) - a;
+    float facing = dot(b, n);
+    zc = abs(facing) > 1.0e-6 ? dot(q - a, n) / facing : SKY_Z;
+    float margin = 0.5 * (z_hi - z_lo) - EDGE_MARGIN * z_lo;
+    return zc < 0.0 && zc >= z_lo - margin && zc <= z_hi + margin;
+}
+#endif
 
 void main() {
     ivec2 low = ivec2(gl_GlobalInvocationID.xy);
@@ -69,34 +102,20 @@ void main() {
     }
     vec2 centre = vec2(first) + 0.5 * float(REDUCTION);
 #if NORMALS
-    ivec2 texel = first + ivec2(chosen % REDUCTION, chosen / REDUCTION);
-    vec3 n = unit_normal(texel);
-    // view_position(centre, t) = a + t b (affine in t for both kinds of projection): the centre's
-    // ray meets the chosen texel's tangent plane there. The depths of the block's texels on that
-    // plane bound it (a surface that spans the block interpolates them), to the tolerance.
-    vec3 q = view_position_at(texel, zs[chosen]);
-    float z_lo = zs[chosen], z_hi = zs[chosen];
-    for (int i = 0; i < BLOCK; ++i) {
-        if (is_sky(zs[i])) continue;
-        vec3 qi = view_position_at(first + ivec2(i % REDUCTION, i / REDUCTION), zs[i]);
-        if (abs(dot(qi - q, n)) <= MERGE_PLANE_TOLERANCE * length(qi)) {
-            z_lo = min(z_lo, zs[i]);
-            z_hi = max(z_hi, zs[i]);
-        }
+    float z_lo, z_hi, zc;
+    vec3 n;
+    bool meets = plane_at_centre(first, centre, zs, chosen, n, z_lo, z_hi, zc);
+    // A far-side texel whose plane the centre's ray misses (an edge-on face, a stair's riser
+    // seen from above) would put a point off its face, inside the solid behind it, into the
+    // reduced image, which the reduced sweep darkens: the block keeps its nearest surface.
+    if (chosen != nearest && !meets) {
+        chosen = nearest;
+        meets = plane_at_centre(first, centre, zs, chosen, n, z_lo, z_hi, zc);
     }
-    vec3 a = view_position(centre, 0.0), b = view_position(centre, 1.0) - a;
-    float facing = dot(b, n);
-    float zc = abs(facing) > 1.0e-6 ? dot(q - a, n) / facing : SKY_Z;
-    // The centre's ray meets the plane beyond the block's farthest texel on it, or before its
-    // nearest, by more than half their range (or not at all): the centre lies past the
-    // surface's edge (a floor receding to its horizon or cut by the near plane, a curved
-    // surface's silhouette), as a line's sample past a receding plane's horizon does (lines.glsl
-    // line_sample). It sees no surface: sky, not a texel floating off the real one.
     // Only a block the surface covers in part can have its centre past the surface's edge: a
     // covered one keeps its texel whatever its normal says (an app's normal-mapped normals).
-    float margin = 0.5 * (z_hi - z_lo) - EDGE_MARGIN * z_lo;
     bool covered = on_surface == BLOCK;
-    if (!covered && (!(zc < 0.0) || zc < z_lo - margin || zc > z_hi + margin)) {
+    if (!covered && !meets) {
         low_z[index] = SKY_Z;
         imageStore(u_low_normals, low, vec4(0.0, 0.0, 1.0, 0.0));
         imageStore(u_low_planes, low, SKY_PLANE);

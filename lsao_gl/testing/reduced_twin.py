@@ -188,27 +188,38 @@ def downsample(view_z, normals, projection, n: int, depth_tolerance: float, guar
         low_normals = None
     else:
         nb = _blocks(np.asarray(normals, dtype=np.float64)[..., :3], n, (lw, lh), 0.0)
-        nv = np.take_along_axis(nb, chosen[..., None, None], 2)[:, :, 0]          # (lh, lw, 3)
-        tx = n * lx + chosen % n
-        ty = n * ly + chosen // n
-        a = view_position(centre_x, centre_y, 0.0, proj, (iw, ih))
-        b = view_position(centre_x, centre_y, 1.0, proj, (iw, ih)) - a
-        facing = np.sum(b * nv, axis=-1)
-        q = view_position(tx + 0.5, ty + 0.5, np.nan_to_num(z_chosen), proj, (iw, ih))
-        # the block's texels on the chosen texel's tangent plane bound the centre's depth
         bx = n * lx[..., None] + np.arange(n * n) % n
         by = n * ly[..., None] + np.arange(n * n) // n
         qi = view_position(bx + 0.5, by + 0.5, np.nan_to_num(zs), proj, (iw, ih))      # (lh, lw, B, 3)
-        on_plane = ~sky & (np.abs(np.sum((qi - q[..., None, :]) * nv[..., None, :], axis=-1))
-                           <= MERGE_PLANE_TOLERANCE * np.linalg.norm(qi, axis=-1))
-        z_lo = np.minimum(np.min(np.where(on_plane, zs, np.inf), axis=-1), z_chosen)
-        z_hi = np.maximum(np.max(np.where(on_plane, zs, -np.inf), axis=-1), z_chosen)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            zc = np.where(np.abs(facing) > 1.0e-6, np.sum((q - a) * nv, axis=-1) / facing, np.inf)
-            # the centre's ray meets the plane past the depths of the block's texels on it: sky
-            margin = 0.5 * (z_hi - z_lo) - EDGE_MARGIN * z_lo
-            covered = on.sum(axis=-1) == n * n      # (a covered block keeps its texel)
-            beyond = ~covered & (~(zc < 0.0) | (zc < z_lo - margin) | (zc > z_hi + margin))
+        a = view_position(centre_x, centre_y, 0.0, proj, (iw, ih))
+        b = view_position(centre_x, centre_y, 1.0, proj, (iw, ih)) - a
+
+        def plane_at_centre(chosen):
+            """downsample.comp plane_at_centre: (normal, zc, z_lo, z_hi, meets) per block."""
+            z_chosen = np.take_along_axis(zs, chosen[..., None], -1)[..., 0]
+            nv = np.take_along_axis(nb, chosen[..., None, None], 2)[:, :, 0]          # (lh, lw, 3)
+            q = view_position(n * lx + chosen % n + 0.5, n * ly + chosen // n + 0.5, np.nan_to_num(z_chosen),
+                              proj, (iw, ih))
+            # the block's texels on the chosen texel's tangent plane bound the centre's depth
+            on_plane = ~sky & (np.abs(np.sum((qi - q[..., None, :]) * nv[..., None, :], axis=-1))
+                               <= MERGE_PLANE_TOLERANCE * np.linalg.norm(qi, axis=-1))
+            z_lo = np.minimum(np.min(np.where(on_plane, zs, np.inf), axis=-1), z_chosen)
+            z_hi = np.maximum(np.max(np.where(on_plane, zs, -np.inf), axis=-1), z_chosen)
+            facing = np.sum(b * nv, axis=-1)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                zc = np.where(np.abs(facing) > 1.0e-6, np.sum((q - a) * nv, axis=-1) / facing, np.inf)
+                margin = 0.5 * (z_hi - z_lo) - EDGE_MARGIN * z_lo
+                meets = (zc < 0.0) & (zc >= z_lo - margin) & (zc <= z_hi + margin)
+            return nv, zc, z_lo, z_hi, meets
+
+        near = plane_at_centre(nearest)
+        far = plane_at_centre(chosen)
+        # a far-side texel whose plane the centre's ray misses (an edge-on face): the nearest's
+        keep_far = (chosen == nearest) | far[4]
+        nv, zc, z_lo, z_hi, meets = (np.where(keep_far[..., None] if f.ndim == 3 else keep_far, f, g)
+                                     for f, g in zip(far, near))
+        covered = on.sum(axis=-1) == n * n      # (a covered block keeps its texel)
+        beyond = ~covered & ~meets
         block_sky = block_sky | beyond
         zc = np.where(block_sky, 0.0, np.clip(zc, z_lo, z_hi))     # (sky blocks: replaced below)
         centre = view_position(centre_x, centre_y, zc, proj, (iw, ih))
