@@ -106,7 +106,7 @@ class Settings:
     line_spacing: float = 1.0
     sample_spacing: int = 1
     guard_band: int = 0
-    stack_capacity: int = 16
+    stack_capacity: int = 8
     depth_tolerance: float = 0.1
     estimator: str = "cosine"
     occluders: str = "stack"
@@ -208,13 +208,18 @@ class Settings:
 # flickers more (stability 0.0030 against 0.0026, where the full-resolution pass has 0.0027).
 # "high" is the previous default (full resolution, every texel): K = 6 with receivers only there
 # measured less error on the courtyard but grazing streaks of 0.0041 (docs/spokes.md's floor: 0.003).
+# A stack of 8 (the default) rather than 16 walks 0.58x the vertices per receiver at half
+# resolution (the sweep's largest cost) for the same error at 320x180 on every report scene
+# (within 1e-4) and grazing streaks of 0.0023 (0.0019 with 16; 6 reach the default's floor, 0.0025;
+# "low" with 8: 0.0030, so it keeps 16).
 PRESETS = {
     "fast": dict(resolution=0.25),
-    "low": dict(directions=6),
+    "low": dict(directions=6, stack_capacity=16),
     "medium": dict(),
-    "high": dict(resolution=1.0, dense_occluders=True),
+    "high": dict(resolution=1.0, dense_occluders=True, stack_capacity=16),
     "ultra": dict(resolution=1.0, directions=16, stack_capacity=32, dense_occluders=True),
-    "paper": dict(resolution=1.0, directions=16, estimator="paper", occluders="largest", interleave=1),
+    "paper": dict(resolution=1.0, directions=16, estimator="paper", occluders="largest", interleave=1,
+                  stack_capacity=16),
 }
 
 

@@ -112,7 +112,7 @@ def test_the_pass_sweeps_whole_lines_on_llvmpipe(ctx):
 
 
 def test_checkpoints_beyond_the_storage_limit():
-    s = lsao_gl.Settings(segment_length=1)
+    s = lsao_gl.Settings(segment_length=1, stack_capacity=16)     # the limit is sized for 16-entry stacks
     size, limit = (256, 256), 4 << 20
     orients = layout.orientations(s.directions, s.line_spacing, s.sample_spacing, size, 0, s.interleave)
     with pytest.raises(ValueError, match="segment_length 1 needs .* MiB of sweep checkpoints"):

@@ -29,7 +29,8 @@ def test_viewer_smoke(tmp_path):
     facts, stderr, stdout = _under_xvfb("viewer_smoke.py", str(tmp_path))
     assert facts["first_frame"] == 1
     assert facts["after_keys"] == 17                          # one frame per change, no more
-    assert facts["settings"] == [12, "quadratic", "lit_no_ao", "paper", "largest", 32]   # ]: K 8 -> 12; M: cosine -> paper
+    assert facts["settings"] == [12, "quadratic", "lit_no_ao", "paper", "largest",
+                                 2 * lsao_gl.Settings().stack_capacity]   # ]: K 8 -> 12; M: cosine -> paper; .: doubled
     assert "radius" in facts["bad_setting"][0] and facts["bad_setting"][1]
     assert facts["refused_views"] == ["lit", True]     # a view the settings cannot show: a message
     # 7 bent normals, 8 multi-bounce, 9 specular occlusion (each asks the pass for its output), T thickness

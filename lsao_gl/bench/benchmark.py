@@ -29,8 +29,8 @@ RADIUS = 0.5
 PAPER = dict(estimator="paper", occluders="largest")   # the paper's algorithm: its estimator and stack
 KNOBS = [("paper, largest (the paper)", PAPER), ("horizon, largest", dict(estimator="horizon", occluders="largest")),
          ("cosine, largest", dict(estimator="cosine", occluders="largest")),
-         ("horizon, stack 16", dict(estimator="horizon")), ("cosine, stack 8", dict(stack_capacity=8)),
-         ("cosine, stack 16 (default)", {}), ("cosine, stack 32", dict(stack_capacity=32)),
+         ("horizon, stack 8", dict(estimator="horizon")), ("cosine, stack 8 (default)", {}),
+         ("cosine, stack 16", dict(stack_capacity=16)), ("cosine, stack 32", dict(stack_capacity=32)),
          ("default, K = 8", dict(directions=8)), ("default, K = 32", dict(directions=32)),
          ("default, line spacing 2", dict(line_spacing=2.0)), ("default, sample spacing 2", dict(sample_spacing=2))]
 
