@@ -427,6 +427,11 @@ void receive(int slot, int sign, vec2 side, ivec2 texel, float texel_z, vec2 cen
 }
 #endif
 
+// The first and last steps of the forward walk's receivers that are not sky (x > y: none yet).
+// The backward walk covers only these: past them it would step through sky, which changes
+// neither the stack nor any record.
+ivec2 surface_steps = ivec2(1 << 30, -(1 << 30));
+
 // Receivers `first_k` to `last_k` of the line (sign = +1 forward, k increasing; -1 backward),
 // each after the samples between it and the receiver before it, continuing the stack as it
 // stands. Receivers are the line's sub-image texels, every INTERLEAVE * sample_spacing input
@@ -465,6 +470,7 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #if OCCLUDER_SAMPLES > 1
         after_surface = true;
 #endif
+        surface_steps = ivec2(min(surface_steps.x, step), max(surface_steps.y, step));
         COUNT(WORK_SAMPLES);
         vec2 centre;
         float line_z = line_sample(axis, texel, position, z, centre);
@@ -553,12 +559,21 @@ void main() {
     if (task.y > 0) load_stack(0, item);
 #endif
     sweep(o, o.cell.w, line, k0, k1, ks.x, 1);
-    count = 0;
-    top = 0;
+    if (surface_steps.x <= surface_steps.y) {
+        count = 0;
+        top = 0;
 #if SEGMENTED
-    if (k1 < ks.y) load_stack(1, item);
+        if (k1 < ks.y) load_stack(1, item);
 #endif
-    sweep(o, o.cell.w, line, k1, k0, ks.y, -1);
+        // receiver k's step is INTERLEAVE * receiver_u(k), increasing with k
+        int first = INTERLEAVE * receiver_u(o, k0), period = INTERLEAVE * u_sample_spacing;
+        int start = k0 + (surface_steps.y - first) / period;
+#if OCCLUDER_SAMPLES > 1
+        // the occluder-only samples after the next segment's first receiver enter this walk's stack
+        if (k1 < ks.y) start = k1;
+#endif
+        sweep(o, o.cell.w, line, start, k0 + (surface_steps.x - first) / period, ks.y, -1);
+    }
     store_work();
 }
 #endif
