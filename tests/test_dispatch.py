@@ -142,6 +142,31 @@ def test_records_that_fit_no_band_are_a_clear_error(ctx, monkeypatch):
         lsao_gl.LSAOPass(ctx, (640, 360), radius=1.0)
 
 
+@pytest.mark.parametrize("settings", [{}, dict(segment_length=9)], ids=["whole lines", "segmented"])
+def test_the_backward_walk_skips_the_sky_beyond_the_surface(ctx, settings):
+    """A wall between two bands of sky: the forward walk steps through each line's sky (it cannot
+    know that no surface follows), the backward one only between the first and last surface
+    receiver the forward one found, so the sky is stepped through about once per orientation,
+    not twice; the result is that of a wall."""
+    w, h, g = 48, 40, 4
+    depth = np.full((h + 2 * g, w + 2 * g), np.inf, np.float32)
+    depth[:, 20:36] = 5.0
+    tex = ctx.texture((w + 2 * g, h + 2 * g), 1, depth.tobytes(), dtype="f4")
+    try:
+        with lsao_gl.LSAOPass(ctx, (w, h), guard_band=g, **settings) as ao:
+            ao.count_work = True
+            ao.run(tex, perspective(60, w / h, 0.1, 100), linear_depth=True)
+            sky_steps = ao.work_counts()["sweep"]["sky_steps"]
+            once = ao.settings.orientation_count * int(np.isinf(depth).sum())
+            assert 0.5 * once < sky_steps <= once, (sky_steps, once)
+            ao.count_work = False
+            ao.run(tex, perspective(60, w / h, 0.1, 100), linear_depth=True)
+            v = ao.read()
+            assert v.min() >= 0.99 and np.all(v[:, :20 - g] == 1.0) and np.all(v[:, 36 - g:] == 1.0)
+    finally:
+        tex.release()
+
+
 @pytest.mark.parametrize("settings", [{}, dict(dense_occluders=False), dict(segment_length=9)],
                          ids=["default", "receivers only", "segmented"])
 def test_work_counts_on_a_wall(ctx, settings):
