@@ -210,7 +210,7 @@ class Settings:
 # measured less error on the courtyard but grazing streaks of 0.0041 (docs/spokes.md's floor: 0.003).
 # A stack of 8 (the default) rather than 16 walks 0.58x the vertices per receiver at half
 # resolution (the sweep's largest cost) for the same error at 320x180 on every report scene
-# (within 1e-4) and grazing streaks of 0.0023 (0.0019 with 16; 6 reach the default's floor, 0.0025;
+# (within 2e-4) and grazing streaks of 0.0023 (0.0019 with 16; 6 reach the default's floor, 0.0025;
 # "low" with 8: 0.0030, so it keeps 16).
 PRESETS = {
     "fast": dict(resolution=0.25),
