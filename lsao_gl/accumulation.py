@@ -12,7 +12,7 @@ from __future__ import annotations
 import moderngl
 
 from . import glstate
-from .compute_pass import check_size
+from .compute_pass import check_size, grid_groups
 from .constants import IMAGE_UNITS
 from .shaders import ShaderLibrary
 
@@ -52,7 +52,7 @@ class Accumulation:
             program["u_weight"].value = 1.0 / self.count
             visibility.bind_to_image(IMAGE_UNITS["AUX"], read=True, write=False)
             self.mean.bind_to_image(IMAGE_UNITS["AUX2"], read=True, write=True)
-            program.run((self.size[0] + 7) // 8, (self.size[1] + 7) // 8)
+            program.run(*grid_groups(self.size))
             self.ctx.memory_barrier(moderngl.TEXTURE_FETCH_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT
                                     | moderngl.TEXTURE_UPDATE_BARRIER_BIT)
         finally:

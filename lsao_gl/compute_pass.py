@@ -22,6 +22,14 @@ _NORMAL_DTYPES = ("f1", "f2", "f4")
 MAX_DEPTH_SAMPLES = 16   # the samples of a multisampled depth input (resolved to the nearest)
 
 
+GROUP_SIDE = 8   # local_size_x = local_size_y of the shaders that run one invocation per texel or cell
+
+
+def grid_groups(size) -> tuple:
+    """(x, y) workgroups of GROUP_SIDE x GROUP_SIDE invocations covering ``size`` = (width, height)."""
+    return tuple((v + GROUP_SIDE - 1) // GROUP_SIDE for v in size)
+
+
 def check_size(size) -> tuple:
     try:
         w, h = (int(v) for v in size)
@@ -340,8 +348,7 @@ class ComputePass(abc.ABC):
             if not linear and not depth.depth and not self._depth_range_checked(depth):
                 self._check_window_depth_texture(depth)
             self._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
-            iw, ih = self.input_size
-            self._stage("linearize", lin, ((iw + 7) // 8, (ih + 7) // 8))
+            self._stage("linearize", lin, grid_groups(self.input_size))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
             self._compute(normals)
             # The app samples or reads the result next.
@@ -392,7 +399,7 @@ class ComputePass(abc.ABC):
             try:
                 keys.bind_to_storage_buffer(STORAGE_BINDINGS["AUX"])
                 program["u_size"].value = depth.size
-                program.run((depth.size[0] + 7) // 8, (depth.size[1] + 7) // 8)
+                program.run(*grid_groups(depth.size))
                 self.ctx.memory_barrier(moderngl.BUFFER_UPDATE_BARRIER_BIT)
                 low, high = np.frombuffer(keys.read(), np.uint32)
             finally:
@@ -420,10 +427,10 @@ class ComputePass(abc.ABC):
         """8 x 8 workgroups over the output, in grid order: the per-pixel stages' work is even
         (a sky pixel only stores), and the scrambled order's per-invocation integer divisions cost
         llvmpipe more than it balances there (a third of the upsample's time)."""
-        return ((self.size[0] + 7) // 8, (self.size[1] + 7) // 8)
+        return grid_groups(self.size)
 
     def _tile_groups(self) -> tuple:
-        return (((self.size[0] + 7) // 8) * ((self.size[1] + 7) // 8),)
+        return (math.prod(grid_groups(self.size)),)
 
     def read(self) -> np.ndarray:
         """The visibility of the last run as a float32 (height, width) array, row 0 = bottom.

@@ -12,7 +12,7 @@ import moderngl
 import numpy as np
 
 from . import glstate, layout, segments
-from .compute_pass import ComputePass, check_input_size
+from .compute_pass import ComputePass, check_input_size, grid_groups
 from .reduced import ReducedResolution, reduced_settings
 from .constants import (IMAGE_UNITS, MERGE_KERNELS, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS, WORK_COUNTERS,
                         glsl_float_array)
@@ -396,8 +396,7 @@ class LSAOPass(ComputePass):
                 self._objects.append(self._normals_from_depth)
             from_depth = self.shaders.compute("core/normals.comp")
             self._normals_from_depth.bind_to_storage_buffer(STORAGE_BINDINGS["NORMALS"])
-            iw, ih = self.input_size
-            self._stage("normals", from_depth, ((iw + 7) // 8, (ih + 7) // 8))
+            self._stage("normals", from_depth, grid_groups(self.input_size))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         if self.reduced is not None:
             self.reduced.compute(source, normals, self._projection)

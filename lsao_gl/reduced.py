@@ -24,6 +24,7 @@ from typing import Callable
 
 import moderngl
 
+from .compute_pass import grid_groups
 from .constants import IMAGE_UNITS, STORAGE_BINDINGS, UNIFORM_BLOCKS
 from .settings import Settings
 from .uniform_block import FRAME
@@ -91,7 +92,7 @@ class ReducedResolution:
             outer._bind_normals(down, normals)
         outer._set(down, {"u_low_input_size": inner.input_size})
         lw, lh = inner.input_size
-        outer._stage("downsample", down, ((lw + 7) // 8, (lh + 7) // 8))
+        outer._stage("downsample", down, grid_groups((lw, lh)))
         ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT
                            | moderngl.TEXTURE_FETCH_BARRIER_BIT)
 
@@ -122,7 +123,7 @@ class ReducedResolution:
         first, cells = self.upsample_cells()
         outer._set(up, {"u_low_output_size": inner.size, "u_low_guard": inner.guard_band,
                         "u_first_cell": first, "u_cells": cells})
-        outer._stage("upsample", up, tuple((c + 7) // 8 for c in cells))
+        outer._stage("upsample", up, grid_groups(cells))
 
     def upsample_cells(self) -> tuple:
         """(first, count) of the upsample's cells per axis: cell b holds the output pixels whose

@@ -429,7 +429,7 @@ void receive(int slot, int sign, vec2 side, ivec2 texel, float texel_z, vec2 cen
 
 // The first and last steps of the forward walk's receivers that are not sky (x > y: none yet).
 // The backward walk covers only these: past them it would step through sky, which changes
-// neither the stack nor any record.
+// neither the stack nor any record. (The backward walk updates them too, unread after it.)
 ivec2 surface_steps = ivec2(1 << 30, -(1 << 30));
 
 // Receivers `first_k` to `last_k` of the line (sign = +1 forward, k increasing; -1 backward),
@@ -470,7 +470,9 @@ void sweep(Orientation o, int slot, int line, int first_k, int last_k, int line_
 #if OCCLUDER_SAMPLES > 1
         after_surface = true;
 #endif
+#if !SWEEP_STATE
         surface_steps = ivec2(min(surface_steps.x, step), max(surface_steps.y, step));
+#endif
         COUNT(WORK_SAMPLES);
         vec2 centre;
         float line_z = line_sample(axis, texel, position, z, centre);

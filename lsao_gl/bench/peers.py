@@ -56,9 +56,6 @@ class _PeerPass(ComputePass):
             raise ValueError(f"{type(self).__name__} supports perspective projections only (as its authors ship it)")
         return super().run(depth, projection, normals, linear_depth=linear_depth)
 
-    def _groups(self) -> tuple:
-        return ((self.size[0] + 7) // 8, (self.size[1] + 7) // 8)
-
 
 class XeGTAOPass(_PeerPass):
     """XeGTAO at ``quality`` (``low``, ``medium``, ``high`` -- its default -- or ``ultra``);
@@ -101,7 +98,7 @@ class XeGTAOPass(_PeerPass):
         self._term.bind_to_image(IMAGE_UNITS["OUTPUT"], read=False, write=True)
         self._edges.bind_to_image(IMAGE_UNITS["AUX"], read=False, write=True)
         try:
-            self._stage("main", main, self._groups())
+            self._stage("main", main, self._pixel_groups())
         finally:
             self._mip_sampler.clear(TEXTURE_UNITS["AUX"])
         self.ctx.memory_barrier(moderngl.TEXTURE_FETCH_BARRIER_BIT)
@@ -112,7 +109,7 @@ class XeGTAOPass(_PeerPass):
             texture.use(TEXTURE_UNITS[unit])
         self._bind_output()
         try:
-            self._stage("denoise", denoise, self._groups())
+            self._stage("denoise", denoise, self._pixel_groups())
         finally:
             self.sampler.clear(TEXTURE_UNITS["AUX"])
             self.sampler.clear(TEXTURE_UNITS["AUX2"])
@@ -179,7 +176,7 @@ class HBAOPlusPass(_PeerPass):
             self._ao.bind_to_image(IMAGE_UNITS["OUTPUT"], read=False, write=True)
         else:
             self._bind_output()
-        self._stage("ao", main, self._groups())
+        self._stage("ao", main, self._pixel_groups())
         if not self.blur:
             return
         for axis, source, final in (((1, 0), self._ao, False), ((0, 1), self._ao_x, True)):
@@ -193,6 +190,6 @@ class HBAOPlusPass(_PeerPass):
             else:
                 self._ao_x.bind_to_image(IMAGE_UNITS["OUTPUT"], read=False, write=True)
             try:
-                self._stage("blur_y" if final else "blur_x", blur, self._groups())
+                self._stage("blur_y" if final else "blur_x", blur, self._pixel_groups())
             finally:
                 self.sampler.clear(TEXTURE_UNITS["AUX"])
