@@ -27,6 +27,9 @@ REL = 1e-5
 # bilinear upsample; 4x the taps, 4x the bound)
 V_TOL = 1.2e-4
 WELL_AGREED = 0.05
+# ... and at the pixels below WELL_AGREED: measured over TWIN_CASES at most 2.3e-4 (random
+# normals; 1.6e-5 elsewhere), a bound 4x that
+ILL_CONDITIONED_V_TOL = 1e-3
 
 
 @pytest.fixture(scope="module")
@@ -223,7 +226,9 @@ def test_downsample_and_upsample_match_the_twin(ctx, lib, case, kind, res, size,
     total = sum(bil * agree for _, _, bil, agree, _ in taps)
     conditioned = (total == 0.0) | (total >= WELL_AGREED)
     assert conditioned.mean() > 0.75
-    assert np.abs(v - rt.upsample(vz, n_in, twin_planes, gpu["low_v"], *args))[conditioned].max() < V_TOL
+    diff = np.abs(v - rt.upsample(vz, n_in, twin_planes, gpu["low_v"], *args))
+    assert diff[conditioned].max() < V_TOL
+    assert diff.max() < ILL_CONDITIONED_V_TOL
     assert gpu["low_v"].min() < 0.99 or case == "plane"      # something to carry across
 
 
