@@ -73,20 +73,38 @@ class Orientation:
     def samples(self, line: int, major_size: int, minor_size: int, sample_spacing: int, phase: int = 0):
         """Inclusive range (k_lo, k_hi) of sample indices (u = k * sample_spacing + phase)
         inside the input; empty if lo > hi."""
+        return self.samples_within(line, (0, 0), (major_size - 1, minor_size - 1), sample_spacing, phase)
+
+    def samples_within(self, line: int, lo, hi, sample_spacing: int, phase: int = 0):
+        """Inclusive range (k_lo, k_hi) of sample indices whose texel lies in the sub-image
+        texels ``lo`` to ``hi`` (inclusive, each (major, minor)); empty if k_lo > k_hi
+        (glsl/core/lines.glsl samples_within)."""
         c = line * self.spacing + self.base
-        lo, hi = 0, major_size - 1
-        top = minor_size * FIX_ONE
+        u_lo, u_hi = lo[0], hi[0]
+        bottom, top = lo[1] * FIX_ONE, (hi[1] + 1) * FIX_ONE
         m = self.slope
         if m > 0:
-            lo = max(lo, (-c + m - 1) // m)
-            hi = min(hi, (top - 1 - c) // m)
+            u_lo = max(u_lo, (bottom - c + m - 1) // m)
+            u_hi = min(u_hi, (top - 1 - c) // m)
         elif m < 0:
-            lo = max(lo, (c - top - m) // -m)
-            hi = min(hi, c // -m)
-        elif not 0 <= c < top:
+            u_lo = max(u_lo, (c - top - m) // -m)
+            u_hi = min(u_hi, (c - bottom) // -m)
+        elif not bottom <= c < top:
             return 1, 0
         s = sample_spacing
-        return (lo - phase + s - 1) // s, (hi - phase) // s
+        return (u_lo - phase + s - 1) // s, (u_hi - phase) // s
+
+    def output_samples(self, line: int, guard: int, output_size, sample_spacing: int, interleave: int):
+        """The receivers of ``line`` inside the output (input texels ``guard`` to ``guard +
+        output_size - 1`` per axis): :meth:`samples_within` over the sub-image's part of it
+        (glsl/core/lines.glsl output_samples). The sweep walks forward to the last of them and
+        backward to the first: past them only the guard band's stack upkeep would remain."""
+        n = interleave
+        lo = [-((self.cell[a] - guard) // n) for a in (0, 1)]                       # ceil((g - cell) / n)
+        hi = [(guard + output_size[a] - 1 - self.cell[a]) // n for a in (0, 1)]
+        if self.axis == 1:
+            lo, hi = lo[::-1], hi[::-1]
+        return self.samples_within(line, lo, hi, sample_spacing, self.sample_phase)
 
 
 def orientations(directions: int, line_spacing: float, sample_spacing: int, input_size, origin: int = 0,

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import lsao_gl
+from lsao_gl import layout
 from lsao_gl.compute_pass import coprime_stride, fold_groups
 from lsao_gl.lsao_pass import record_margin
 from lsao_gl.bench.baselines import HBAOPass
@@ -167,13 +168,33 @@ def test_the_backward_walk_skips_the_sky_beyond_the_surface(ctx, settings):
         tex.release()
 
 
-@pytest.mark.parametrize("settings", [{}, dict(dense_occluders=False), dict(segment_length=9)],
-                         ids=["default", "receivers only", "segmented"])
+def _walked_receivers(ao) -> int:
+    """The receivers the sweep's two walks visit on an input without sky, from the Python line
+    layout: per segment, forward from its first receiver to the output's last one on the line,
+    backward from its last to the output's first (lines without one in the output: none)."""
+    s, total = ao.settings, 0
+    for o in ao.orientations:
+        sub = layout.sub_size(ao.input_size, o.cell, s.interleave)
+        major, minor = sub if o.axis == 0 else sub[::-1]
+        for j in range(o.line_count):
+            lo, hi = o.samples(j, major, minor, s.sample_spacing, o.sample_phase)
+            first, last = o.output_samples(j, ao.guard_band, ao.size, s.sample_spacing, s.interleave)
+            for k0 in range(lo, hi + 1, ao.segments.length):
+                k1 = min(k0 + ao.segments.length - 1, hi)
+                if max(k0, first) <= min(k1, last):
+                    total += (min(k1, last) - k0 + 1) + (k1 - max(k0, first) + 1)
+    return total
+
+
+@pytest.mark.parametrize("settings", [dict(dense_occluders=False), dict(dense_occluders=False, segment_length=9), {}],
+                         ids=["receivers only", "segmented", "dense occluders"])
 def test_work_counts_on_a_wall(ctx, settings):
     """The sweep's counters (LSAOPass.count_work) on a wall facing the camera: every output pixel
     is a receiver of one line per orientation of its set, both ways; the wall is one straight
-    piece, so a receiver walks at most its two vertices; dense occluders sample each input texel of
-    a line, receivers only every interleave-th."""
+    piece, so a receiver walks at most its two vertices. The samples are the receivers each walk
+    visits: the guard band's only before the output's first on the line (forward) or after its
+    last (backward), and none on lines that have no receiver in the output; dense occluders also
+    sample each input texel between two receivers."""
     w, h, g = 48, 40, 4
     depth = np.full((h + 2 * g, w + 2 * g), 5.0, np.float32)
     tex = ctx.texture((w + 2 * g, h + 2 * g), 1, depth.tobytes(), dtype="f4")
@@ -186,9 +207,11 @@ def test_work_counts_on_a_wall(ctx, settings):
             assert sweep["receivers"] == 2 * ao.settings.orientation_count * w * h
             assert sweep["receivers"] <= sweep["vertices_walked"] <= 2 * sweep["receivers"]
             assert sweep["vertices_rising"] <= sweep["vertices_walked"] and sweep["sky_steps"] == 0
-            receivers_everywhere = 2 * ao.settings.orientation_count * (w + 2 * g) * (h + 2 * g)
-            per_receiver = sweep["samples"] / receivers_everywhere
-            assert abs(per_receiver - ao.settings.samples_per_receiver) < 0.15
+            walked = _walked_receivers(ao)
+            if ao.settings.samples_per_receiver == 1:
+                assert sweep["samples"] == walked
+            else:   # and the input texels between two receivers (but before a walk's first)
+                assert abs(sweep["samples"] / walked - ao.settings.samples_per_receiver) < 0.1
             assert ("sweep_state" in counts) == ao.segments.segmented
             if ao.segments.segmented:    # the state stage replays the upkeep, receiving nothing
                 assert counts["sweep_state"]["receivers"] == 0 and counts["sweep_state"]["samples"] > 0

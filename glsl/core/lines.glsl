@@ -66,25 +66,37 @@ int line_position(Orientation o, int line, int step) {
 
 int cell_major(Orientation o) { return o.layout_.x == 0 ? o.cell.x : o.cell.y; }
 
-// Sample indices k (u = k * sample_spacing) whose texel lies inside the input; empty when x > y.
-ivec2 line_samples(Orientation o, int line) {
-    ivec2 size = major_minor_size(o);
+// Sample indices k (u = k * sample_spacing) whose texel lies in the sub-image texels `lo` to `hi`
+// (inclusive; major, minor); empty when x > y.
+ivec2 samples_within(Orientation o, int line, ivec2 lo, ivec2 hi) {
     int M = o.layout_.y;
     int c = line * o.layout_.z + o.layout_.w;     // fixed-point row at u = 0
-    int lo = 0, hi = size.x - 1;                  // u range
-    int top = size.y * FIX_ONE;                   // need 0 <= c + M*u < top
+    int u_lo = lo.x, u_hi = hi.x;
+    int bottom = lo.y * FIX_ONE, top = (hi.y + 1) * FIX_ONE;   // need bottom <= c + M*u < top
     if (M > 0) {
-        lo = max(lo, floor_div(-c + M - 1, M));
-        hi = min(hi, floor_div(top - 1 - c, M));
+        u_lo = max(u_lo, floor_div(bottom - c + M - 1, M));
+        u_hi = min(u_hi, floor_div(top - 1 - c, M));
     } else if (M < 0) {
         int m = -M;
-        lo = max(lo, floor_div(c - top + m, m));
-        hi = min(hi, floor_div(c, m));
-    } else if (c < 0 || c >= top) {
+        u_lo = max(u_lo, floor_div(c - top + m, m));
+        u_hi = min(u_hi, floor_div(c - bottom, m));
+    } else if (c < bottom || c >= top) {
         return ivec2(1, 0);
     }
     int s = u_sample_spacing;
-    return ivec2(floor_div(lo - o.cell.z + s - 1, s), floor_div(hi - o.cell.z, s));
+    return ivec2(floor_div(u_lo - o.cell.z + s - 1, s), floor_div(u_hi - o.cell.z, s));
+}
+
+// The line's samples inside the input.
+ivec2 line_samples(Orientation o, int line) { return samples_within(o, line, ivec2(0), major_minor_size(o) - 1); }
+
+// The line's receivers inside the output (the guard band's only warm up the stacks).
+ivec2 output_samples(Orientation o, int line) {
+    ivec2 lo = ivec2(floor_div(u_guard - o.cell.x + INTERLEAVE - 1, INTERLEAVE),
+                     floor_div(u_guard - o.cell.y + INTERLEAVE - 1, INTERLEAVE));
+    ivec2 hi = ivec2(floor_div(u_guard + u_output_size.x - 1 - o.cell.x, INTERLEAVE),
+                     floor_div(u_guard + u_output_size.y - 1 - o.cell.y, INTERLEAVE));
+    return o.layout_.x == 0 ? samples_within(o, line, lo, hi) : samples_within(o, line, lo.yx, hi.yx);
 }
 
 bool in_output(ivec2 texel) {

@@ -529,6 +529,8 @@ void main() {
     Orientation o = orientations[orientation];
     int line = global_line - o.extent.y;
     ivec2 ks = line_samples(o, line);
+    ivec2 kr = output_samples(o, line);
+    if (kr.x > kr.y) return;     // no receiver of the line has a record: its segments return too
     for (int s = 0; s + 1 < line_segments.y; ++s) {
         if (direction == 0) {
             int k0 = ks.x + s * u_segment_length;
@@ -556,12 +558,27 @@ void main() {
     ivec2 ks = line_samples(o, line);
     int k0 = ks.x + task.y * u_segment_length;
     int k1 = min(k0 + u_segment_length - 1, ks.y);
+    // Past the output's last receiver the forward walk, and before its first the backward walk,
+    // would only keep up a stack that no record reads (the guard band's lines and ends).
+    ivec2 kr = output_samples(o, line);
+    if (max(k0, kr.x) > min(k1, kr.y)) return;
 #if SEGMENTED
     int item = segments[task.x].x + task.y;
     if (task.y > 0) load_stack(0, item);
 #endif
-    sweep(o, o.cell.w, line, k0, k1, ks.x, 1);
+    int forward_end = min(k1, kr.y);
+    sweep(o, o.cell.w, line, k0, forward_end, ks.x, 1);
     if (surface_steps.x <= surface_steps.y) {
+        // the backward walk starts at the segment's last surface receiver, past the forward's end too
+        ivec2 texel;
+        int position;
+        for (int k = k1; k > forward_end; --k) {
+            int step = INTERLEAVE * receiver_u(o, k);
+            if (!is_sky(sample_at(o, line, step, 0, texel, position))) {
+                surface_steps.y = step;
+                break;
+            }
+        }
         count = 0;
         top = 0;
 #if SEGMENTED
@@ -574,7 +591,8 @@ void main() {
         // the occluder-only samples after the next segment's first receiver enter this walk's stack
         if (k1 < ks.y) start = k1;
 #endif
-        sweep(o, o.cell.w, line, start, k0 + (surface_steps.x - first) / period, ks.y, -1);
+        int end = max(k0 + (surface_steps.x - first) / period, kr.x);
+        if (start >= end) sweep(o, o.cell.w, line, start, end, ks.y, -1);
     }
     store_work();
 }
