@@ -532,12 +532,16 @@ void main() {
     ivec2 kr = output_samples(o, line);
     if (kr.x > kr.y) return;     // no receiver of the line has a record: its segments return too
     for (int s = 0; s + 1 < line_segments.y; ++s) {
+        // a segment wholly past the output's last receiver (before its first, backward) returns
+        // at once: it needs no checkpoint
         if (direction == 0) {
             int k0 = ks.x + s * u_segment_length;
+            if (k0 + u_segment_length > kr.y) break;
             sweep(o, o.cell.w, line, k0, k0 + u_segment_length - 1, ks.x, 1);
             store_stack(0, line_segments.x + s + 1);
         } else {
             int k1 = ks.x + (line_segments.y - 1 - s) * u_segment_length;   // this segment's first sample
+            if (k1 - 1 < kr.x) break;
             sweep(o, o.cell.w, line, min(k1 + u_segment_length - 1, ks.y), k1, ks.y, -1);
             store_stack(1, line_segments.x + line_segments.y - 2 - s);
         }
