@@ -224,11 +224,10 @@ class LSAOPass(ComputePass):
         """Row bands of one sweep and gather each (one unless the records exceed a storage block)."""
         self._records = self.ctx.buffer(reserve=width * s.orientation_count * w * max(b.count for b in self.record_bands))
         self._objects.append(self._records)
-        self._unmerged = self._unmerged_z = self._unmerged_bent = None
-        if s.interleave > 1:     # (n, V) and z per pixel: glsl/core/gather.comp
+        self._unmerged = self._unmerged_bent = None
+        if s.interleave > 1:     # (z, V, octahedral normal) per pixel: glsl/core/gather.comp
             self._unmerged = self.ctx.texture(self.size, 4, dtype="f4")
-            self._unmerged_z = self.ctx.texture(self.size, 1, dtype="f4")
-            self._objects += [self._unmerged, self._unmerged_z]
+            self._objects.append(self._unmerged)
             if s.computes_bent_normals:   # each pixel's own set's bent normal, merged like V
                 self._unmerged_bent = self.ctx.buffer(reserve=16 * w * h)
                 self._objects.append(self._unmerged_bent)
@@ -434,7 +433,6 @@ class LSAOPass(ComputePass):
             if source == APP_NORMALS:
                 self._bind_normals(gather, normals)
             self._unmerged.bind_to_image(IMAGE_UNITS["AUX"], read=False, write=True)
-            self._unmerged_z.bind_to_image(IMAGE_UNITS["AUX2"], read=False, write=True)
             if self._unmerged_bent is not None:
                 self._unmerged_bent.bind_to_storage_buffer(STORAGE_BINDINGS["BENT_NORMALS"])
         else:
@@ -459,7 +457,6 @@ class LSAOPass(ComputePass):
                                                MERGE_KERNEL=glsl_float_array(MERGE_KERNELS[s.interleave]))
             self.ctx.memory_barrier(moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
             self._unmerged.bind_to_image(IMAGE_UNITS["AUX"], read=True, write=False)
-            self._unmerged_z.bind_to_image(IMAGE_UNITS["AUX2"], read=True, write=False)
             self._bind_output()
             if self.bent_normals is not None:
                 self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)

@@ -9,17 +9,17 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(std430, binding = BINDING_RECORDS) readonly buffer Records { Record records[]; };
 #if RECONSTRUCT
 // Interleaved direction sets: reconstruct.comp merges each pixel with its neighbours' sets. It
-// weighs each neighbour by its normal and depth: stored beside its V, (n, V) and z, two image
-// loads there per neighbour instead of a depth-derived or texture normal and a buffer load of
-// its depth (on llvmpipe a storage buffer load per lane costs about 4x an image load).
+// weighs each neighbour by its depth and normal: stored beside its V, (z, V, normal in
+// octahedral coordinates) in one 16-byte texel, so that a neighbour costs one image load there
+// rather than a depth, a normal and a V (on llvmpipe a storage buffer load per lane costs
+// about 4x an image load). No normal (none given, a zero vector, sky): NO_OCTAHEDRAL.
 #include "core/normals.glsl"
+#include "core/octahedral.glsl"
 layout(rgba32f, binding = IMAGE_AUX) uniform writeonly image2D u_unmerged;
-layout(r32f, binding = IMAGE_AUX2) uniform writeonly image2D u_unmerged_z;
 vec3 own_normal = vec3(0.0);
 float own_z = 0.0;
 void store(ivec2 pixel, float v) {
-    imageStore(u_unmerged, pixel, vec4(own_normal, v));
-    imageStore(u_unmerged_z, pixel, vec4(own_z));
+    imageStore(u_unmerged, pixel, vec4(own_z, v, own_normal == vec3(0.0) ? NO_OCTAHEDRAL : octahedral(own_normal)));
 }
 #if BENT_NORMALS
 layout(std430, binding = BINDING_BENT_NORMALS) writeonly buffer UnmergedBent { vec4 unmerged_bent[]; };

@@ -11,10 +11,11 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/lines.glsl"
 
-// (n, V) per pixel from the gather: its unit normal (0 without normals) and its own set's V;
-// and its view z (sky: SKY_Z).
+#include "core/octahedral.glsl"
+
+// (z, V, octahedral normal) per pixel from the gather: its view z (sky: SKY_Z), its own set's V
+// and its unit normal (NO_OCTAHEDRAL where it has none: then 0).
 layout(rgba32f, binding = IMAGE_AUX) uniform readonly image2D u_unmerged;
-layout(r32f, binding = IMAGE_AUX2) uniform readonly image2D u_unmerged_z;
 layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
 #if BENT_NORMALS
 // The bent normals merge with V's weights (xyz: view-space unit bent normal, w: V).
@@ -23,7 +24,13 @@ layout(rgba16f, binding = IMAGE_BENT_NORMALS) uniform writeonly image2D u_bent_n
 vec3 bent_at(ivec2 pixel) { return unmerged_bent[pixel.y * u_output_size.x + pixel.x].xyz; }
 #endif
 
-vec4 unmerged_at(ivec2 pixel) { return imageLoad(u_unmerged, pixel); }
+vec3 normal_of(vec4 entry) {
+#if NORMALS
+    return entry.z > 1.5 ? vec3(0.0) : from_octahedral(entry.zw);
+#else
+    return vec3(0.0);
+#endif
+}
 
 void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
@@ -38,12 +45,12 @@ void main() {
         return;
     }
     vec3 p = view_position_at(texel, z);
-    vec4 own_entry = unmerged_at(pixel);
-    vec3 n = own_entry.xyz;
+    vec4 own_entry = imageLoad(u_unmerged, pixel);
+    vec3 n = normal_of(own_entry);
     float tolerance = MERGE_PLANE_TOLERANCE * length(p);
     const float kernel[] = MERGE_KERNEL;
     const int reach = kernel.length() / 2;
-    float own = own_entry.w;
+    float own = own_entry.y;
     vec2 merged = vec2(own, 1.0);      // (sum, weight) over neighbours on the same surface
     vec2 continuous = merged;          // ... over neighbours the depth continues to
     float beside = 0.0;                // the same-surface weight of the 8 adjacent pixels
@@ -55,12 +62,12 @@ void main() {
             ivec2 q = pixel + ivec2(dx, dy);
             if ((dx == 0 && dy == 0) || any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, u_output_size)))
                 continue;
-            float qz = imageLoad(u_unmerged_z, q).r;
+            vec4 entry = imageLoad(u_unmerged, q);
+            float qz = entry.x;
             if (is_sky(qz)) continue;
             vec3 d = view_position_at(q + u_guard, qz) - p;
             float w = kernel[dx + reach] * kernel[dy + reach];
-            vec4 entry = unmerged_at(q);
-            float v = entry.w;
+            float v = entry.y;
             bool adjacent = max(abs(dx), abs(dy)) == 1;
 #if NORMALS == 0
             w *= max(0.0, 1.0 - abs(d.z) / tolerance);
@@ -74,7 +81,7 @@ void main() {
 #endif
 #endif
 #if NORMALS != 0
-            w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(entry.xyz, n));
+            w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(normal_of(entry), n));
             merged += w * vec2(v, 1.0);
             beside += adjacent ? w : 0.0;
 #if BENT_NORMALS

@@ -20,7 +20,7 @@ DEPTH = 4            # a view z (R32F / float buffer)
 NORMAL = 12          # an app normal (RGB32F)
 RECORD = 8           # a cosine record: (occlusion, measure)
 ORIENTATION = 64     # the std430 Orientation struct (lines.glsl)
-UNMERGED = 16        # the gather's (n, V) per pixel for the reconstruction (rgba32f)
+UNMERGED = 16        # the gather's (z, V, octahedral n) per pixel for the reconstruction (rgba32f)
 SLOPE_TAPS = 1       # depths a line sample reads beside its texel on a plane (slope_toward; up to 4 at edges)
 HBAO_DIRECTIONS = 8  # glsl/bench/hbao_plus.comp
 
@@ -89,13 +89,13 @@ def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float 
     unit = s.line_spacing == 1 and s.sample_spacing == 1
     taps = 1 if unit else 4
     merged = s.interleave > 1
-    # merged: the gather also reads the pixel's normal and writes (n, V) and z for the reconstruction
+    # merged: the gather also reads the pixel's normal and writes (z, V, n) for the reconstruction
     out["gather"] = _rw(DEPTH * n_out + non_sky * (s.orientation_count * taps * (record + (0 if unit else DEPTH))
                                                    + (normal if merged else 0)),
-                        ((UNMERGED + DEPTH) if merged else DEPTH) * n_out)
-    if merged:     # each pixel's merge window: (n, V) and z
+                        (UNMERGED if merged else DEPTH) * n_out)
+    if merged:     # each pixel's merge window of (z, V, n)
         window = len(MERGE_KERNELS[s.interleave]) ** 2
-        out["reconstruct"] = _rw(DEPTH * n_out + non_sky * window * (DEPTH + UNMERGED), DEPTH * n_out)
+        out["reconstruct"] = _rw(DEPTH * n_out + non_sky * window * UNMERGED, DEPTH * n_out)
     return out
 
 
