@@ -152,3 +152,19 @@ def test_unit_spacing_lines_cover_every_texel_once(interleave):
             inside = (rows >= 0) & (rows < minor)
             assert (inside.sum(axis=1) == minor).all()
             assert all(len(np.unique(r[m])) == minor for r, m in zip(rows, inside))
+
+
+def test_zero_normals_match_reference(ctx, demo_frame):
+    """An app's normal texture with zero vectors in it (no normal there): the receivers there and
+    the reconstruction's weights toward them (a packed texel marks them as having none) follow
+    the twin's."""
+    normals = np.array(demo_frame.normals, dtype=np.float32, copy=True)
+    h, w = normals.shape[:2]
+    normals[h // 2 - 3:h // 2 + 3, w // 3:w // 3 + 6] = 0.0
+    normals[5:8, 10:40] = 0.0
+    gpu = lsao_gl.ambient_obscurance(demo_frame.depth, demo_frame.projection, normals=normals, ctx=ctx)
+    view_z = numpy_twin.linearize(demo_frame.depth, demo_frame.projection)
+    ref = numpy_twin.reference_obscurance(view_z, demo_frame.projection, lsao_gl.Settings(), normals=normals)
+    assert np.isfinite(gpu).all() and np.isfinite(ref).all()
+    diff = np.abs(gpu - ref)
+    assert np.mean(diff > 1e-4) < 0.002 and diff.max() < 1e-3, diff.max()
