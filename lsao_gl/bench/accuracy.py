@@ -117,8 +117,9 @@ def format_report(data: AccuracyData, out: Path) -> str:
     scenes = data.scenes
     inv, quad = FALLOFFS
     lines = ["# What accuracy costs in time", "",
-             f"Machine: {data.machine}. Times: {data.timer}, fastest of {data.repeats} runs after a warm-up (the "
-             "machine is shared; the minimum is the least disturbed figure), every stage of each method (linearize, "
+             f"Machine: {data.machine}. Times: {data.timer}, the median of {data.repeats} interleaved rounds after a "
+             "warm-up (the machine is shared: a round now and then runs fast or slow for every stage alike, and the "
+             "median is the figure neither decides), every stage of each method (linearize, "
              "prefilter, AO, denoise or blur, LSAO's sweep and gather), ms; each scene's passes are timed in "
              "interleaved rounds, so that load from other work slows every method alike. Load average "
              f"{data.load[0]:.1f} at the start, {data.load[-1]:.1f} at the end (2 cores: above 2, times are inflated; "

@@ -258,7 +258,9 @@ def flow_sections(ctx, repeats: int, quick: bool, out, load: float, timer: str) 
         "",
         f"## The whole frame, step by step, against the peers ({size[0]}x{size[1]})", "",
         "Every method on the same G-buffer (linear depth and normals, guard band 10 % of the smaller side), "
-        f"timed with every stage, the rounds interleaving all methods, fastest of {repeats}. The first rows are "
+        f"timed with every stage, the rounds interleaving all methods, the median of {repeats} (the round of the "
+        "median frame gives the stages; a round now and then runs fast for every stage of a method alike, so the "
+        "fastest of them would compare lucky rounds). The first rows are "
         "the data flow's changes that can still be switched off, each added to the one above: the automatic "
         "segments a large GPU gets (a state stage, checkpoints) against whole lines where the lines already fill "
         "the device (this CPU renderer), then the gather reading the pixel's own records at unit spacing instead "

@@ -8,6 +8,7 @@ ray-traced error, the work the sweep does (its counters), the bytes every stage 
 """
 from __future__ import annotations
 
+import statistics
 import time
 
 from .. import layout, segments
@@ -87,22 +88,27 @@ def scenes() -> list:
 
 
 def _time(harness, frame, entries, repeats: int) -> list:
-    """(fastest whole-frame ms, that run's stage times, fastest process CPU ms) per entry, the
-    rounds interleaving every method."""
+    """(whole-frame ms, that run's stage times, process CPU ms) per entry, each the median of
+    ``repeats`` rounds that interleave every method (the round of the median frame gives the
+    stages). On this shared machine a round now and then runs up to 2x faster or slower for every
+    stage alike (the linearize stage, the same work in every method, shows it): the fastest
+    round is such a lucky one, the median is not."""
     passes = [harness.open(cls, frame, **kwargs) for _, cls, kwargs in entries]
-    best = [(float("inf"), {}, float("inf"))] * len(passes)
+    rounds: list = [[] for _ in passes]
     try:
         for _ in range(repeats):
             for i, p in enumerate(passes):
                 cpu = time.process_time()
                 ms = harness.once(p, frame)
-                cpu = (time.process_time() - cpu) * 1e3
-                t, stages, c = best[i]
-                best[i] = (ms, dict(p.timings), min(c, cpu)) if ms < t else (t, stages, min(c, cpu))
+                rounds[i].append((ms, dict(p.timings), (time.process_time() - cpu) * 1e3))
     finally:
         for p in passes:
             p.release()
-    return best
+    out = []
+    for runs in rounds:
+        ms, stages, _ = sorted(runs, key=lambda r: r[0])[(len(runs) - 1) // 2]
+        out.append((ms, stages, statistics.median(r[2] for r in runs)))
+    return out
 
 
 def _errors(ctx, entries, scene, camera) -> list:

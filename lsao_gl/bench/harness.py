@@ -1,5 +1,5 @@
-"""The accuracy harness: one G-buffer per scene and camera, every method timed on it (fastest
-of N runs after a warm-up) and its visibility read back, the screen-space reference on the
+"""The accuracy harness: one G-buffer per scene and camera, every method timed on it (the
+median of N interleaved rounds after a warm-up) and its visibility read back, the screen-space reference on the
 same inputs, and the ray-traced hits on the real triangles."""
 from __future__ import annotations
 
@@ -96,13 +96,14 @@ class Harness:
         return p.timings["total"]
 
     def times(self, passes, frame: Frame) -> list:
-        """The fastest of ``repeats`` rounds for each pass, the rounds interleaving the passes
-        so that a burst of load on the shared machine slows all of them, not one."""
-        best = [float("inf")] * len(passes)
+        """The median of ``repeats`` rounds for each pass, the rounds interleaving the passes so
+        that a burst of load on the shared machine slows all of them, not one (and a round that
+        ran fast for all of them does not decide: the fastest round is such a lucky one)."""
+        rounds: list = [[] for _ in passes]
         for _ in range(self.repeats):
             for i, p in enumerate(passes):
-                best[i] = min(best[i], self.once(p, frame))
-        return best
+                rounds[i].append(self.once(p, frame))
+        return [sorted(r)[(len(r) - 1) // 2] for r in rounds]
 
     def screen_space_reference(self, frame: Frame, *, falloff: str = "inverse_square", radius: float | None = None,
                                seed: int = 0, **rays) -> np.ndarray:
