@@ -36,7 +36,8 @@ void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(pixel, u_output_size))) return;
     ivec2 texel = pixel + u_guard;
-    float z = fetch_z(texel);
+    vec4 own_entry = imageLoad(u_unmerged, pixel);
+    float z = own_entry.x;      // the gather's fetch_z(texel)
     if (is_sky(z)) {
         imageStore(u_visibility, pixel, vec4(1.0));
 #if BENT_NORMALS
@@ -45,7 +46,6 @@ void main() {
         return;
     }
     vec3 p = view_position_at(texel, z);
-    vec4 own_entry = imageLoad(u_unmerged, pixel);
     vec3 n = normal_of(own_entry);
     float tolerance = MERGE_PLANE_TOLERANCE * length(p);
     const float kernel[] = MERGE_KERNEL;

@@ -95,7 +95,7 @@ def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float 
                         (UNMERGED if merged else DEPTH) * n_out)
     if merged:     # each pixel's merge window of (z, V, n)
         window = len(MERGE_KERNELS[s.interleave]) ** 2
-        out["reconstruct"] = _rw(DEPTH * n_out + non_sky * window * UNMERGED, DEPTH * n_out)
+        out["reconstruct"] = _rw(UNMERGED * n_out + non_sky * (window - 1) * UNMERGED, DEPTH * n_out)
     return out
 
 
