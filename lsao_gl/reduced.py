@@ -91,8 +91,7 @@ class ReducedResolution:
         if source == 1:
             outer._bind_normals(down, normals)
         outer._set(down, {"u_low_input_size": inner.input_size})
-        lw, lh = inner.input_size
-        outer._stage("downsample", down, grid_groups((lw, lh)))
+        outer._stage("downsample", down, grid_groups(inner.input_size))
         ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT
                            | moderngl.TEXTURE_FETCH_BARRIER_BIT)
 

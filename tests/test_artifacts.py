@@ -217,7 +217,7 @@ def top_down(ctx):
         frame.radius, "inverse_square").reshape(h, w)
 
     def run(**settings):
-        return harness.run(LSAOPass, frame, radius=yard.default_radius, **settings)[0]
+        return harness.visibility(LSAOPass, frame, radius=yard.default_radius, **settings)
     yield run, depth, truth
     frame.release()
     harness.release()

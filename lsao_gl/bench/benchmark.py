@@ -128,9 +128,9 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
                 dispatch_rows.append(_dispatch_row(size, bench))
                 depths.append(bench.checkpoint_depths)
             ratio_rows.append([f"{size[0]}x{size[1]}", label, _ms(whole["sweep"]), _ms(segmented["sweep_state"]),
-                               _ms(segmented["sweep"]), f"{segmented['sweep_total'][1] / whole['sweep'][1]:.2f}",
-                               f"{segmented['total'][1] / whole['total'][1]:.2f}",
-                               f"{segmented['cpu'][1] / whole['cpu'][1]:.2f}"])
+                               _ms(segmented["sweep"]), f"{segmented['sweep_total'][0] / whole['sweep'][0]:.2f}",
+                               f"{segmented['total'][0] / whole['total'][0]:.2f}",
+                               f"{segmented['cpu'][0] / whole['cpu'][0]:.2f}"])
         px = size[0] * size[1]
         per_px.append(t["total"][0] * 1e6 / px)
         res_rows.append([f"{size[0]}x{size[1]}", _ms(t["linearize"]), _ms(t["sweep_total"]), _ms(t["gather"]),
@@ -143,9 +143,9 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
     for r in RADII:
         t = bench.measure(mid, radius=r, **PAPER)
         d = bench.measure(mid, radius=r)           # the default mode (cosine, polyline stack)
-        radius_sweeps.append(t["sweep_total"][1])   # min: robust to a busy machine
-        radius_totals.append(t["total"][1])
-        default_sweeps.append(d["sweep_total"][1])
+        radius_sweeps.append(t["sweep_total"][0])   # medians, as every ratio here
+        radius_totals.append(t["total"][0])
+        default_sweeps.append(d["sweep_total"][0])
         radius_rows.append([r, _ms(t["sweep_total"]), _ms(t["gather"]), _ms(t["total"]), _ms(d["sweep_total"]), _ms(d["total"])])
         progress.update()
 
@@ -195,7 +195,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         "",
         *markdown_table(["radius", "sweep", "gather", "total", "default mode: sweep", "default mode: total"], radius_rows),
         "",
-        f"Sweep cost spread over the radii (min of runs): {100 * spread:.1f} % of the median. The pop rule's "
+        f"Sweep cost spread over the radii (medians of runs): {100 * spread:.1f} % of the median. The pop rule's "
         "falloff weights make stacks a little deeper at large radii (more stack entries survive); the cost "
         f"per step stays bounded. Whole frame: {100 * total_spread:.1f} %. The default mode pops nothing, so "
         f"the radius only enters its arithmetic: its sweep spreads {100 * default_spread:.1f} %.",
@@ -228,7 +228,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         *markdown_table(DISPATCH_HEADER, dispatch_rows),
         "",
         "What segmenting costs here: the sweep with one invocation per line (`segment_length` = 8192) against "
-        "the state stage plus the segments, their runs alternating (ratios of the fastest; the last column "
+        "the state stage plus the segments, their runs alternating (ratios of the medians; the last column "
         "compares the process's CPU time per frame, which other work on the machine does not inflate: the "
         "steadiest figure here). A CPU renderer is filled by a few "
         "thousand lines already, so it pays the state stage (the stack's upkeep a second time, and the "

@@ -65,20 +65,13 @@ class Harness:
         return Frame(depth, normals, wide, mask, world_p, world_n, scene.positions.reshape(-1, 3, 3),
                      scene.default_radius)
 
-    def run(self, cls, frame: Frame, **settings):
-        """(visibility, ms) of a pass class on a frame: the fastest of ``repeats`` whole-pass
-        times (every stage, linearize included) after a warm-up; on a shared machine the
-        minimum is the least disturbed figure."""
-        times = []
+    def visibility(self, cls, frame: Frame, **settings) -> np.ndarray:
+        """The visibility of one run of a pass class on a frame (a pass's output does not depend
+        on the runs before it); time it with :meth:`open` and :meth:`times`."""
         radius = settings.pop("radius", frame.radius)
         with cls(self.ctx, self.size, guard_band=self.guard, radius=radius, shaders=self.shaders, **settings) as p:
-            p.profile = True
-            for i in range(self.repeats + 1):
-                p.run(frame.depth, frame.projection, frame.normals, linear_depth=True)
-                if i:
-                    times.append(p.timings["total"])
-            v = p.read()
-        return v, min(times)
+            p.run(frame.depth, frame.projection, frame.normals, linear_depth=True)
+            return p.read()
 
     def open(self, cls, frame: Frame, **settings):
         """A pass of ``cls`` for this frame (the caller releases it), warmed up by one run.

@@ -1,8 +1,10 @@
 """``lsao bench lighting``: what the lighting options buy and cost. On the accuracy report's
 scenes: the ray-traced error of V with and without the thickness prior, the bent normal's angle
-to the ray-traced mean unoccluded direction, and each option's time (fastest of interleaved
+to the ray-traced mean unoccluded direction, and each option's time (the median of interleaved
 rounds, so bursts of load on a shared machine slow every variant alike)."""
 from __future__ import annotations
+
+import statistics
 
 from pathlib import Path
 
@@ -46,17 +48,19 @@ def raytraced_lighting(triangles, positions, normals, radius: float, rays: int =
 
 
 def _timed_rounds(harness, frame, variants: dict, rounds: int) -> dict:
-    """name -> (outputs of the last run, fastest total ms), every variant run once per round."""
+    """name -> (outputs of the last run, median total ms over ``rounds`` after a warm-up round),
+    every variant run once per round."""
     passes = {name: LSAOPass(harness.ctx, harness.size, guard_band=harness.guard, radius=frame.radius, **kw)
               for name, (kw, _) in variants.items()}
-    best, outputs = {name: np.inf for name in passes}, {}
+    times, outputs = {name: [] for name in passes}, {}
     try:
-        for _ in range(rounds + 1):                 # the first round warms up (compiles)
+        for i in range(rounds + 1):                 # the first round warms up (compiles)
             for name, ao in passes.items():
                 ao.profile = True
                 extra = variants[name][1](frame) if variants[name][1] else {}
                 ao.run(frame.depth, frame.projection, frame.normals, linear_depth=True, **extra)
-                best[name] = min(best[name], ao.timings["total"])
+                if i:
+                    times[name].append(ao.timings["total"])
         for name, ao in passes.items():
             h, w = harness.size[1], harness.size[0]
             outputs[name] = dict(v=ao.read(), bent=None if ao.bent_normals is None else
@@ -65,7 +69,7 @@ def _timed_rounds(harness, frame, variants: dict, rounds: int) -> dict:
     finally:
         for ao in passes.values():
             ao.release()
-    return {name: (outputs[name], best[name]) for name in passes}
+    return {name: (outputs[name], statistics.median(times[name])) for name in passes}
 
 
 def _panels(path: Path, name: str, rt_v, default_v, thick_v, bent, rt_bent, mask) -> None:
@@ -107,7 +111,7 @@ def run_lighting(out: Path, size=(320, 180), repeats: int = 5, quick: bool = Fal
              "the accuracy report's scenes, cameras and G-buffers; inverse-square falloff, R = 6 % of each scene's "
              f"bounding-box diagonal; the pass's defaults otherwise (K = {defaults.directions} in {defaults.interleave}x"
              f"{defaults.interleave} interleaved sets). Truth: embree rays against the real triangles "
-             f"({rays} stratified cosine-weighted rays per pixel, to 16 R). Times: whole pass (ms), fastest of "
+             f"({rays} stratified cosine-weighted rays per pixel, to 16 R). Times: whole pass (ms), the median of "
              f"{rounds} interleaved rounds after a warm-up, CPU clock around each dispatch on llvmpipe.", ""]
     thick_rows, bent_rows, cost_rows, pictures = [], [], [], []
     for name, scene, camera in scenes:

@@ -95,7 +95,7 @@ def speck_rows(ctx, size=TOP_DOWN_SIZE, rays: int = 128) -> tuple:
         truth = RayHits(frame.triangles, frame.world_p, frame.world_n, rays=rays, seed=0).visibility(
             frame.radius, "inverse_square").reshape(h, w)
         for label, config in CONFIGS:
-            v, _ = harness.run(LSAOPass, frame, settings=_settings(config), radius=yard.default_radius)
+            v = harness.visibility(LSAOPass, frame, settings=_settings(config), radius=yard.default_radius)
             too_dark, too_light = error_specks(v, truth, depth)
             rows.append([label, int(dark_specks(v, depth, margin=0.2).sum()), int(too_dark.sum()),
                          int(too_light.sum())])
@@ -167,7 +167,7 @@ def error_rows(ctx, quick: bool = False, falloff: str = "inverse_square") -> tup
                           harness.screen_space_reference(frame, falloff=falloff,
                                                          **(dict(azimuths=8, elevations=8, steps=48) if quick else {})))
                 for label, config in CONFIGS:
-                    v, _ = harness.run(LSAOPass, frame, settings=_settings(config), falloff=falloff)
+                    v = harness.visibility(LSAOPass, frame, settings=_settings(config), falloff=falloff)
                     table[label].append("{:.4f} / {:.4f}".format(*(errors(v, t, frame.mask)["mae"] for t in truths)))
             finally:
                 frame.release()
@@ -179,8 +179,8 @@ def error_rows(ctx, quick: bool = False, falloff: str = "inverse_square") -> tup
 def stage_rows(ctx, repeats: int, size) -> list:
     bench = _Bench(ctx, repeats)
     times = bench.interleaved(size, [dict(settings=_settings(config), radius=RADIUS) for _, config in CONFIGS])
-    base = times[0]["total"][1]
-    return [[label, *(f"{t[k][1]:.1f}" if k in t else "-" for k in STAGES), f"{t['total'][1] / base:.2f}"]
+    base = times[0]["total"][0]      # medians (benchmark._Bench): a lucky round decides no figure
+    return [[label, *(f"{t[k][0]:.1f}" if k in t else "-" for k in STAGES), f"{t['total'][0] / base:.2f}"]
             for (label, _), t in zip(CONFIGS, times)]
 
 
@@ -260,7 +260,7 @@ def run_spokes(out: Path | None = None, image: Path | None = None, repeats: int 
         "along the axes) sees along its own lines; any set turned off the axes, as three of every four pixels' "
         "are in 2x2 sets, loses that.", "",
         *markdown_table(["settings", *scene_names], accuracy), "",
-        f"## Time per stage ({timing_size[0]}x{timing_size[1]}, ms, fastest of {1 if quick else repeats})", "",
+        f"## Time per stage ({timing_size[0]}x{timing_size[1]}, ms, the median of {1 if quick else repeats} interleaved rounds)", "",
         "The benchmark's analytic demo frame, depth only (normals reconstructed from depth), runs of all rows "
         "alternating. On llvmpipe these are CPU times: compare the ratios (last column: total against one set of "
         "K = 16). `reconstruct` (the sets' merge) is the stage the sets added.", "",
