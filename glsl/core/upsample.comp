@@ -39,14 +39,75 @@ float agreement(vec2 m) {
     return max(0.0, 1.0 - m.x) * smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, 1.0 - m.y);
 }
 
+// The tap loads of the cell, shared by its pixels.
+vec4 planes[TAPS];     // (normal, offset); without normals the plane z = -offset
+float vs[TAPS];
+
+// Tap i's (weight x V, weight) for the pixel at p (unit normal n; 1 / its plane tolerance
+// `inv_tolerance`) at `f` in the cell. i and f are literals at every call (the macros below),
+// so that the tent's weights fold into constants: about a quarter of a tap's arithmetic (the
+// stage 0.88x its CPU time on llvmpipe, the output the same).
+vec2 tap(const int i, const vec2 f, vec3 p, vec3 n, float inv_tolerance) {
+#if NORMALS
+    vec2 m = vec2(abs(dot(planes[i].xyz, p) + planes[i].w) * inv_tolerance, 1.0 - dot(planes[i].xyz, n));
+#else
+    vec2 m = vec2(abs(p.z + planes[i].w) * inv_tolerance, 0.0);
+#endif
+    vec2 d = vec2(i % TAP_SIDE, i / TAP_SIDE) - float(UPSAMPLE_REACH - 1);
+    vec2 tent = max(vec2(0.0), 1.0 - abs(d - f) / float(UPSAMPLE_REACH));
+    float w = tent.x * tent.y * (agreement(m) + UPSAMPLE_FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI)));
+    return vec2(w * vs[i], w);
+}
+
+#if UPSAMPLE_REACH != 2
+#error "SUM_TAPS lists 4 x 4 taps (UPSAMPLE_REACH 2)"
+#endif
+#define SUM_TAPS(f, p, n, t) (tap(0, f, p, n, t) + tap(1, f, p, n, t) + tap(2, f, p, n, t) + tap(3, f, p, n, t) \
+    + tap(4, f, p, n, t) + tap(5, f, p, n, t) + tap(6, f, p, n, t) + tap(7, f, p, n, t) + tap(8, f, p, n, t) \
+    + tap(9, f, p, n, t) + tap(10, f, p, n, t) + tap(11, f, p, n, t) + tap(12, f, p, n, t) + tap(13, f, p, n, t) \
+    + tap(14, f, p, n, t) + tap(15, f, p, n, t))
+
+// Output pixel k of the cell (k a literal: see tap): V from the cell's taps, on its surface.
+void upsample_pixel(ivec2 first, const int k) {
+    ivec2 texel = first + ivec2(k % REDUCTION, k / REDUCTION);
+    ivec2 pixel = texel - u_guard;
+    if (any(lessThan(pixel, ivec2(0))) || any(greaterThanEqual(pixel, u_output_size))) return;
+    float z = fetch_z(texel);
+    if (is_sky(z)) {
+        imageStore(u_visibility, pixel, vec4(1.0));
+        return;
+    }
+    vec3 p = view_position_at(texel, z);
+    vec3 n = unit_normal(texel);
+    float inv_tolerance = 1.0 / (MERGE_PLANE_TOLERANCE * length(p));
+    // the pixel's centre from the cell's lower left texel, in reduced texels: within [0, 1)
+    vec2 f = (vec2(k % REDUCTION, k / REDUCTION) + 0.5) / float(REDUCTION);
+    // A pixel that no tap agrees with (the far side of a silhouette whose blocks kept the
+    // near surface, a face narrower than a block) takes the least mismatched of them: the
+    // FALLBACK term, far below any agreeing tap's weight, decides only then.
+    vec2 acc = SUM_TAPS(f, p, n, inv_tolerance);       // (sum of w V, sum of w)
+    // 0: every tap sky, or past the fallback's range
+    imageStore(u_visibility, pixel, vec4(acc.y > 0.0 ? acc.x / acc.y : 1.0));
+}
+
+#if REDUCTION == 2
+#define UPSAMPLE_CELL(first) upsample_pixel(first, 0); upsample_pixel(first, 1); upsample_pixel(first, 2); \
+    upsample_pixel(first, 3)
+#elif REDUCTION == 4
+#define UPSAMPLE_ROW(first, r) upsample_pixel(first, 4 * r); upsample_pixel(first, 4 * r + 1); \
+    upsample_pixel(first, 4 * r + 2); upsample_pixel(first, 4 * r + 3)
+#define UPSAMPLE_CELL(first) UPSAMPLE_ROW(first, 0); UPSAMPLE_ROW(first, 1); UPSAMPLE_ROW(first, 2); \
+    UPSAMPLE_ROW(first, 3)
+#else
+#error "UPSAMPLE_CELL lists the pixels of a cell for REDUCTION 2 and 4"
+#endif
+
 void main() {
     ivec2 cell = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(cell, u_cells))) return;
     // the cell's lower left reduced texel; taps past the reduced output repeat its edge (sky
     // taps weigh 0 through their plane)
     ivec2 base = u_first_cell + cell;
-    vec4 planes[TAPS];     // (normal, offset); without normals the plane z = -offset
-    float vs[TAPS];
     for (int i = 0; i < TAPS; ++i) {
         ivec2 at = base + ivec2(i % TAP_SIDE, i / TAP_SIDE) - (UPSAMPLE_REACH - 1) - u_low_guard;
         at = clamp(at, ivec2(0), u_low_output_size - 1);      // in the reduced output
@@ -60,37 +121,5 @@ void main() {
     }
     // the cell's pixels: input texels t with floor((t + 1/2) / REDUCTION - 1/2) = base
     ivec2 first = base * REDUCTION + REDUCTION / 2;
-    for (int k = 0; k < REDUCTION * REDUCTION; ++k) {
-        ivec2 texel = first + ivec2(k % REDUCTION, k / REDUCTION);
-        ivec2 pixel = texel - u_guard;
-        if (any(lessThan(pixel, ivec2(0))) || any(greaterThanEqual(pixel, u_output_size))) continue;
-        float z = fetch_z(texel);
-        if (is_sky(z)) {
-            imageStore(u_visibility, pixel, vec4(1.0));
-            continue;
-        }
-        vec3 p = view_position_at(texel, z);
-        vec3 n = unit_normal(texel);
-        float inv_tolerance = 1.0 / (MERGE_PLANE_TOLERANCE * length(p));
-        // the pixel's centre from the cell's lower left texel, in reduced texels: within [0, 1)
-        vec2 f = (vec2(k % REDUCTION, k / REDUCTION) + 0.5) / float(REDUCTION);
-        // A pixel that no tap agrees with (the far side of a silhouette whose blocks kept the
-        // near surface, a face narrower than a block) takes the least mismatched of them: the
-        // FALLBACK term, far below any agreeing tap's weight, decides only then.
-        float sum = 0.0, weight = 0.0;
-        for (int i = 0; i < TAPS; ++i) {
-#if NORMALS
-            vec2 m = vec2(abs(dot(planes[i].xyz, p) + planes[i].w) * inv_tolerance, 1.0 - dot(planes[i].xyz, n));
-#else
-            vec2 m = vec2(abs(p.z + planes[i].w) * inv_tolerance, 0.0);
-#endif
-            vec2 d = vec2(i % TAP_SIDE, i / TAP_SIDE) - float(UPSAMPLE_REACH - 1);
-            vec2 tent = max(vec2(0.0), 1.0 - abs(d - f) / float(UPSAMPLE_REACH));
-            float w = tent.x * tent.y * (agreement(m) + UPSAMPLE_FALLBACK / (1.0 + m.x + m.y / (1.0 - MERGE_NORMAL_HI)));
-            sum += w * vs[i];
-            weight += w;
-        }
-        // 0: every tap sky, or past the fallback's range
-        imageStore(u_visibility, pixel, vec4(weight > 0.0 ? sum / weight : 1.0));
-    }
+    UPSAMPLE_CELL(first);
 }
