@@ -42,13 +42,13 @@ const int BLOCK = REDUCTION * REDUCTION;
 // the surface's edge (a floor receding to its horizon or cut by the near plane, a curved
 // surface's silhouette, an edge-on face), as a line's sample past a receding plane's horizon
 // does (lines.glsl line_sample).
-bool plane_at_centre(ivec2 first, vec2 centre, float zs[BLOCK], int chosen, out vec3 n,
+bool plane_at_centre(ivec2 first, vec2 centre, float zs[BLOCK], int chosen, float z_chosen, out vec3 n,
                      out float z_lo, out float z_hi, out float zc) {
     ivec2 texel = first + ivec2(chosen % REDUCTION, chosen / REDUCTION);
     n = unit_normal(texel);
-    vec3 q = view_position_at(texel, zs[chosen]);
-    z_lo = zs[chosen];
-    z_hi = zs[chosen];
+    vec3 q = view_position_at(texel, z_chosen);
+    z_lo = z_chosen;
+    z_hi = z_chosen;
     for (int i = 0; i < BLOCK; ++i) {
         if (is_sky(zs[i])) continue;
         vec3 qi = view_position_at(first + ivec2(i % REDUCTION, i / REDUCTION), zs[i]);
@@ -70,14 +70,20 @@ void main() {
     if (any(greaterThanEqual(low, u_low_input_size))) return;
     ivec2 first = low * REDUCTION;
     // the block's view z, read once (sky past the input's edges: blocks may reach past it)
+    // (zs is indexed by loop counters only, which the compiler unrolls: the chosen texels are
+    // kept as an index and a depth, so that the array stays in registers; an array indexed at
+    // run time is a gather and a scatter per access on a CPU renderer)
     float zs[BLOCK];
     int nearest = 0;
+    float z = SKY_Z;       // zs[nearest]
     for (int i = 0; i < BLOCK; ++i) {
         ivec2 t = first + ivec2(i % REDUCTION, i / REDUCTION);
         zs[i] = all(lessThan(t, u_input_size)) ? fetch_z(t) : SKY_Z;
-        if (!is_sky(zs[i]) && (is_sky(zs[nearest]) || zs[i] > zs[nearest])) nearest = i;
+        if (i == 0 || (!is_sky(zs[i]) && (is_sky(z) || zs[i] > z))) {
+            nearest = i;
+            z = zs[i];
+        }
     }
-    float z = zs[nearest];
     int index = low.y * u_low_input_size.x + low.x;
     if (is_sky(z)) {
         low_z[index] = z;
@@ -92,11 +98,15 @@ void main() {
     // the surface's depth at the centre on a plane whose texels fill the block.
     bool far_side = ((low.x + low.y) & 1) == 1;
     int chosen = nearest;
+    float z_chosen = z;
     float affine_sum = 0.0;
     int on_surface = 0;
     for (int i = 0; i < BLOCK; ++i) {
         if (is_sky(zs[i]) || !(abs(1.0 - zs[i] / z) < u_depth_tolerance)) continue;
-        if (far_side && zs[i] < zs[chosen]) chosen = i;
+        if (far_side && zs[i] < z_chosen) {
+            chosen = i;
+            z_chosen = zs[i];
+        }
         affine_sum += affine_depth(zs[i]);
         ++on_surface;
     }
@@ -104,13 +114,13 @@ void main() {
 #if NORMALS
     float z_lo, z_hi, zc;
     vec3 n;
-    bool meets = plane_at_centre(first, centre, zs, chosen, n, z_lo, z_hi, zc);
+    bool meets = plane_at_centre(first, centre, zs, chosen, z_chosen, n, z_lo, z_hi, zc);
     // A far-side texel whose plane the centre's ray misses (an edge-on face, a stair's riser
     // seen from above) would put a point off its face, inside the solid behind it, into the
     // reduced image, which the reduced sweep darkens: the block keeps its nearest surface.
     if (chosen != nearest && !meets) {
         chosen = nearest;
-        meets = plane_at_centre(first, centre, zs, chosen, n, z_lo, z_hi, zc);
+        meets = plane_at_centre(first, centre, zs, nearest, z, n, z_lo, z_hi, zc);
     }
     // Only a block the surface covers in part can have its centre past the surface's edge: a
     // covered one keeps its texel whatever its normal says (an app's normal-mapped normals).
@@ -128,7 +138,7 @@ void main() {
     float w = -dot(decode_normal(bits), view_position(centre, zc));
     imageStore(u_low_planes, low, uvec4(floatBitsToUint(w), bits, 0u, 0u));
 #else
-    float zc = on_surface == BLOCK ? from_affine(affine_sum / float(BLOCK)) : zs[chosen];
+    float zc = on_surface == BLOCK ? from_affine(affine_sum / float(BLOCK)) : z_chosen;
     low_z[index] = zc;
     imageStore(u_low_planes, low, uvec4(floatBitsToUint(-zc), 0u, 0u, 0u));
 #endif
