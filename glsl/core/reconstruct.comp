@@ -32,8 +32,67 @@ vec3 normal_of(vec4 entry) {
 #endif
 }
 
+// The pixel being merged, and the merge's running sums over its neighbours.
+ivec2 pixel;
+vec3 p, n;             // its view position and unit normal (0: none)
+float tolerance;       // its plane tolerance
+vec2 merged;           // (sum, weight) over neighbours on the same surface
+vec2 continuous;       // ... over neighbours the depth continues to
+float beside;          // the same-surface weight of the 8 adjacent pixels
+#if BENT_NORMALS
+vec3 bent_merged, bent_continuous;
+#endif
+
+// Neighbour (dx, dy) into the sums. dx and dy are literals at every call (MERGE_NEIGHBOURS), so
+// that its kernel weight and offset fold into constants (the stage 0.7x to 0.93x its CPU time on
+// llvmpipe against a loop over the window, the output the same).
+void add_neighbour(const int dx, const int dy) {
+    const float kernel[] = MERGE_KERNEL;
+    const int reach = kernel.length() / 2;
+    ivec2 q = pixel + ivec2(dx, dy);
+    if ((dx == 0 && dy == 0) || any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, u_output_size))) return;
+    vec4 entry = imageLoad(u_unmerged, q);
+    float qz = entry.x;
+    if (is_sky(qz)) return;
+    vec3 d = view_position_at(q + u_guard, qz) - p;
+    float w = kernel[dx + reach] * kernel[dy + reach];
+    float v = entry.y;
+    bool adjacent = max(abs(dx), abs(dy)) == 1;
+#if NORMALS == 0
+    w *= max(0.0, 1.0 - abs(d.z) / tolerance);
+    merged += w * vec2(v, 1.0);
+#else
+    w *= max(0.0, 1.0 - abs(dot(d, n)) / tolerance);
+    continuous += w * vec2(v, 1.0);
+#if BENT_NORMALS
+    vec3 b = bent_at(q);
+    bent_continuous += w * b;
+#endif
+#endif
+#if NORMALS != 0
+    w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(normal_of(entry), n));
+    merged += w * vec2(v, 1.0);
+    beside += adjacent ? w : 0.0;
+#if BENT_NORMALS
+    bent_merged += w * b;
+#endif
+#endif
+}
+
+// Every neighbour of the window, row by row (the order of the sums).
+#if INTERLEAVE == 2
+#define MERGE_ROW(dy) add_neighbour(-1, dy); add_neighbour(0, dy); add_neighbour(1, dy)
+#define MERGE_NEIGHBOURS MERGE_ROW(-1); MERGE_ROW(0); MERGE_ROW(1)
+#elif INTERLEAVE == 4
+#define MERGE_ROW(dy) add_neighbour(-2, dy); add_neighbour(-1, dy); add_neighbour(0, dy); add_neighbour(1, dy); \
+    add_neighbour(2, dy)
+#define MERGE_NEIGHBOURS MERGE_ROW(-2); MERGE_ROW(-1); MERGE_ROW(0); MERGE_ROW(1); MERGE_ROW(2)
+#else
+#error "MERGE_NEIGHBOURS lists the windows of INTERLEAVE 2 and 4"
+#endif
+
 void main() {
-    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+    pixel = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(pixel, u_output_size))) return;
     ivec2 texel = pixel + u_guard;
     vec4 own_entry = imageLoad(u_unmerged, pixel);
@@ -45,51 +104,17 @@ void main() {
 #endif
         return;
     }
-    vec3 p = view_position_at(texel, z);
-    vec3 n = normal_of(own_entry);
-    float tolerance = MERGE_PLANE_TOLERANCE * length(p);
-    const float kernel[] = MERGE_KERNEL;
-    const int reach = kernel.length() / 2;
-    float own = own_entry.y;
-    vec2 merged = vec2(own, 1.0);      // (sum, weight) over neighbours on the same surface
-    vec2 continuous = merged;          // ... over neighbours the depth continues to
-    float beside = 0.0;                // the same-surface weight of the 8 adjacent pixels
+    p = view_position_at(texel, z);
+    n = normal_of(own_entry);
+    tolerance = MERGE_PLANE_TOLERANCE * length(p);
+    merged = vec2(own_entry.y, 1.0);
+    continuous = merged;
+    beside = 0.0;
 #if BENT_NORMALS
-    vec3 bent_merged = bent_at(pixel), bent_continuous = bent_merged;
+    bent_merged = bent_at(pixel);
+    bent_continuous = bent_merged;
 #endif
-    for (int dy = -reach; dy <= reach; ++dy) {
-        for (int dx = -reach; dx <= reach; ++dx) {
-            ivec2 q = pixel + ivec2(dx, dy);
-            if ((dx == 0 && dy == 0) || any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, u_output_size)))
-                continue;
-            vec4 entry = imageLoad(u_unmerged, q);
-            float qz = entry.x;
-            if (is_sky(qz)) continue;
-            vec3 d = view_position_at(q + u_guard, qz) - p;
-            float w = kernel[dx + reach] * kernel[dy + reach];
-            float v = entry.y;
-            bool adjacent = max(abs(dx), abs(dy)) == 1;
-#if NORMALS == 0
-            w *= max(0.0, 1.0 - abs(d.z) / tolerance);
-            merged += w * vec2(v, 1.0);
-#else
-            w *= max(0.0, 1.0 - abs(dot(d, n)) / tolerance);
-            continuous += w * vec2(v, 1.0);
-#if BENT_NORMALS
-            vec3 b = bent_at(q);
-            bent_continuous += w * b;
-#endif
-#endif
-#if NORMALS != 0
-            w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(normal_of(entry), n));
-            merged += w * vec2(v, 1.0);
-            beside += adjacent ? w : 0.0;
-#if BENT_NORMALS
-            bent_merged += w * b;
-#endif
-#endif
-        }
-    }
+    MERGE_NEIGHBOURS;
     float v = merged.x / merged.y;
 #if NORMALS != 0
     // A pixel whose surface no neighbour shares (a face one pixel wide, seen edge-on) would
