@@ -14,12 +14,13 @@ from .functional import ambient_obscurance, default_context
 from .lsao_pass import LSAOPass
 from .projection import Projection, look_at, orthographic, perspective, with_guard_band
 from .radius import suggest_radius
-from .settings import PRESETS, Settings
+from .settings import PAPER_ALGORITHM, PRESETS, Settings
 from .shaders import ShaderError, ShaderLibrary
 
 __all__ = [
     "Accumulation", "ContextError", "create_context", "ambient_obscurance", "default_context", "LSAOPass",
-    "Projection", "look_at", "orthographic", "perspective", "with_guard_band", "PRESETS", "Settings",
+    "Projection", "look_at", "orthographic", "perspective", "with_guard_band", "PAPER_ALGORITHM", "PRESETS",
+    "Settings",
     "ShaderError", "ShaderLibrary", "suggest_radius",
 ]
 __version__ = "0.2.0"

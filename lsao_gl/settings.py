@@ -192,8 +192,11 @@ class Settings:
     @classmethod
     def preset(cls, name: str, **overrides) -> "Settings":
         """Named quality levels: ``fast`` (a quarter of the resolution), ``low``, ``medium`` (the
-        default: half resolution), ``high``, ``ultra`` (full resolution), ``paper`` (the paper's
-        algorithm)."""
+        default: half resolution), ``high``, ``ultra`` (full resolution). The paper's algorithm
+        is not one of them (its spokes and streaks exceed every preset's floor): ``PAPER_ALGORITHM``."""
+        if name == "paper":
+            raise ValueError("'paper' is not a preset (the paper's algorithm shows spokes and grazing streaks that "
+                             "no preset has): use lsao_gl.Settings(**lsao_gl.PAPER_ALGORITHM)")
         try:
             base = PRESETS[name]
         except KeyError:
@@ -218,9 +221,14 @@ PRESETS = {
     "medium": dict(),
     "high": dict(resolution=1.0, dense_occluders=True, stack_capacity=16),
     "ultra": dict(resolution=1.0, directions=16, stack_capacity=32, dense_occluders=True),
-    "paper": dict(resolution=1.0, directions=16, estimator="paper", occluders="largest", interleave=1,
-                  stack_capacity=16),
 }
+
+# The paper's algorithm (Timonen 2013: one set of K = 16 directions at full resolution, depth
+# only, the largest occluder), for comparisons: a reference, not a preset. Its one set of
+# directions shows star spokes and grazing streaks (docs/spokes.md: 0.009 and 0.008 against the
+# presets' floors of 0.005 and 0.003).
+PAPER_ALGORITHM = dict(resolution=1.0, directions=16, estimator="paper", occluders="largest", interleave=1,
+                       stack_capacity=16)
 
 
 def make_settings(settings: Settings | Mapping | None = None, **overrides) -> Settings:

@@ -1,6 +1,8 @@
 """What a user sees: no structured artifacts at the default settings. Star spokes around
 objects, obscurance leaking across depth discontinuities, open planes darkening next to the
 sky or a clipped region, black back faces: each has a metric that sees it here."""
+import dataclasses
+
 import numpy as np
 import pytest
 import trimesh
@@ -12,10 +14,11 @@ from lsao_gl.testing import analytic
 from lsao_gl.testing.spokes import sphere_on_floor, spoke_amplitude
 from lsao_gl.testing.streaks import PITCHES, sphere_on_floor_at_pitch, streak_residual
 
+# The floors every preset keeps (issue 25; docs/spokes.md measures them): top-down spokes and
+# grazing streaks at every pitch, and the default's tighter streak floor (it measured 0.0023).
 SPOKE_LIMIT = 0.005
-# The default's grazing streaks as measured when the metric was made (0.0025 to 0.0029 over the
-# pitches): a regression bound, not the goal of 0.0025 (docs/spokes.md, "Grazing streaks", says where it stands).
-STREAK_BOUND = 0.0030
+PRESET_STREAK_LIMIT = 0.0030
+STREAK_BOUND = 0.0025
 
 
 @pytest.fixture(scope="module")
@@ -300,5 +303,22 @@ def test_one_direction_set_shows_grazing_streaks(ctx, streak_scenes):
 
 
 @pytest.mark.parametrize("pitch_index", range(len(PITCHES)), ids=[f"pitch {p:g}" for p in PITCHES])
-def test_grazing_streaks_no_worse_than_measured(ctx, streak_scenes, pitch_index):
+def test_grazing_streaks_within_the_defaults_floor(ctx, streak_scenes, pitch_index):
     assert _streaks(ctx, streak_scenes[pitch_index]).residual <= STREAK_BOUND
+
+
+@pytest.mark.parametrize("name", list(lsao_gl.PRESETS))
+def test_every_preset_keeps_the_artifact_floors(ctx, spoke_scene, streak_scenes, name):
+    settings = dataclasses.asdict(lsao_gl.Settings.preset(name))
+    assert _spokes(ctx, spoke_scene, **settings).amplitude <= SPOKE_LIMIT
+    del settings["radius"]         # each streak scene's own
+    for scene in streak_scenes:
+        assert _streaks(ctx, scene, **settings).residual <= PRESET_STREAK_LIMIT
+
+
+def test_the_papers_algorithm_is_a_reference_not_a_preset(ctx, spoke_scene):
+    """Its one set of K = 16 directions is what the floors keep out of the presets."""
+    assert "paper" not in lsao_gl.PRESETS
+    with pytest.raises(ValueError, match="not a preset"):
+        lsao_gl.Settings.preset("paper")
+    assert _spokes(ctx, spoke_scene, **lsao_gl.PAPER_ALGORITHM).amplitude > SPOKE_LIMIT

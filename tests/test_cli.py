@@ -318,7 +318,7 @@ def test_bench_quick_runs(tmp_path, ctx, capsys):
                     "model of the frame", "Stages by resolution", "memory floor", "Radius sweep", "half sky"):
         assert heading in text
     # every method of the flow section has its row, and the steps that change nothing keep the error
-    for label in ("old flow", "own records", "LSAO low", "LSAO paper", "XeGTAO ultra", "HBAO+ defaults"):
+    for label in ("old flow", "own records", "LSAO low", "the paper's algorithm", "XeGTAO ultra", "HBAO+ defaults"):
         assert label in text
     assert (tmp_path / "images" / "frontier.png").exists()
     # the terminal gets a summary of the file, not the report, and no progress bar off a terminal

@@ -212,7 +212,7 @@ def test_presets_run_and_are_ordered_by_work(ctx):
     # spacing)). Their measured prices are in docs/accuracy.md, not asserted here.
     frame = analytic.demo_scene().render(analytic.default_camera((64, 48)), (64, 48))
     work = {}
-    for name in ("fast", "low", "medium", "high", "ultra", "paper"):
+    for name in ("fast", "low", "medium", "high", "ultra"):
         s = lsao_gl.Settings.preset(name)
         v = lsao_gl.ambient_obscurance(frame.depth, frame.projection, ctx=ctx, **dataclasses.asdict(s))
         assert np.isfinite(v).all() and v.min() < 0.95

@@ -325,8 +325,10 @@ def test_size_limit_names_guard_band_the_same_way_before_any_gl_work(ctx):
 def test_settings_take_a_preset_dict_or_name_settings_preset(ctx):
     with lsao_gl.LSAOPass(ctx, (16, 16), settings=lsao_gl.PRESETS["low"]) as p:
         assert p.settings == lsao_gl.Settings.preset("low")
-    with lsao_gl.LSAOPass(ctx, (16, 16), settings=lsao_gl.PRESETS["paper"], radius=2.0) as p:
-        assert p.settings == lsao_gl.Settings.preset("paper", radius=2.0)
+    with lsao_gl.LSAOPass(ctx, (16, 16), settings=lsao_gl.PRESETS["ultra"], radius=2.0) as p:
+        assert p.settings == lsao_gl.Settings.preset("ultra", radius=2.0)
+    with lsao_gl.LSAOPass(ctx, (16, 16), settings=lsao_gl.PAPER_ALGORITHM) as p:
+        assert (p.settings.estimator, p.settings.occluders, p.settings.interleave) == ("paper", "largest", 1)
     for bad in ("low", 42):
         with pytest.raises(TypeError, match=r"Settings\.preset\(name\)"):
             lsao_gl.LSAOPass(ctx, (16, 16), settings=bad)

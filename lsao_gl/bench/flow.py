@@ -15,7 +15,7 @@ from .. import layout, segments
 from ..lsao_pass import LSAOPass
 from ..reduced import reduced_layout, reduced_settings
 from ..render import Camera, courtyard
-from ..settings import PRESETS, WHOLE_LINES, Settings
+from ..settings import PAPER_ALGORITHM, PRESETS, WHOLE_LINES, Settings
 from . import traffic
 from .frontier import errors, frontier
 from .harness import Harness
@@ -58,6 +58,8 @@ def gpu_segment_length(settings: Settings, size, guard: int, limit: int = 2 ** 3
 
 # The default of the releases before the reduced resolution: full resolution, every texel swept.
 PREVIOUS = Settings(resolution=1.0, dense_occluders=True)
+# a reference beside the presets (not one: its spokes and streaks exceed their floors)
+PAPER_LABEL = "the paper's algorithm (K = 16, one set, depth only)"
 
 
 def methods(size, guard: int, limit: int) -> list:
@@ -70,6 +72,7 @@ def methods(size, guard: int, limit: int) -> list:
               dict(settings=PREVIOUS.replace(dense_occluders=False))),
              ("+ half resolution (the default: preset medium)", LSAOPass, dict(settings=Settings()))]
     presets = [(f"LSAO {name}", LSAOPass, dict(settings=Settings.preset(name))) for name in PRESETS]
+    presets.append((PAPER_LABEL, LSAOPass, dict(settings=Settings(**PAPER_ALGORITHM))))
     peers = ([(f"XeGTAO {q}", XeGTAOPass, dict(quality=q)) for q in XEGTAO_PRESETS]
              + [("HBAO+ defaults", HBAOPlusPass, {}),
                 (HALF_PEER, ReducedPeer, dict(quality="high", resolution=0.5))])
@@ -199,7 +202,7 @@ def _plot(figures, path) -> None:
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, len(figures), figsize=(5.5 * len(figures), 4.2), squeeze=False)
     for ax, (name, points, best) in zip(axes[0], figures):
-        for family, colour in (("LSAO", "C0"), ("XeGTAO", "C1"), ("HBAO+", "C2")):
+        for family, colour in (("LSAO", "C0"), ("XeGTAO", "C1"), ("HBAO+", "C2"), ("the paper's", "C3")):
             pts = [(t, e, label) for label, t, e in points if label.startswith(family)]
             ax.plot([p[0] for p in pts], [p[1] for p in pts], "o", color=colour, label=family)
             for t, e, label in pts:

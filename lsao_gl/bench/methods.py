@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..lsao_pass import LSAOPass
-from ..settings import Settings
+from ..settings import PAPER_ALGORITHM, Settings
 from .baselines import GTAOPass, HBAOPass, SliceMarchPass
 from .peers import XEGTAO_PRESETS, HBAOPlusPass, XeGTAOPass
 
@@ -25,7 +25,9 @@ class Method:
     def kwargs(self, settings: dict, falloff: str) -> dict:
         """Constructor arguments for one grid entry."""
         kw = dict(settings)
-        if "preset" in kw:
+        if kw.pop("algorithm", None) == "paper":      # a reference configuration, not a preset
+            kw["settings"] = Settings(**PAPER_ALGORITHM)
+        elif "preset" in kw:
             kw["settings"] = Settings.preset(kw.pop("preset"))
         if self.per_falloff:
             kw["falloff"] = falloff
@@ -34,7 +36,7 @@ class Method:
 
 def label(settings: dict) -> str:
     """Short text of a grid entry: ``high``, ``K=16 horizon``, ``8x16``..."""
-    if settings.get("preset") == "paper":
+    if settings.get("algorithm") == "paper":
         return "K=16"
     if "preset" in settings:
         return settings["preset"]
@@ -56,7 +58,7 @@ def label(settings: dict) -> str:
 LSAO = Method("LSAO", LSAOPass, (dict(directions=4, line_spacing=2.0, sample_spacing=2), dict(preset="fast"),
                                  dict(preset="low"), dict(preset="medium"), dict(preset="high"), dict(preset="ultra")),
               True, "tab:red")
-LSAO_PAPER = Method("LSAO paper", LSAOPass, (dict(preset="paper"),), True, "tab:orange")
+LSAO_PAPER = Method("LSAO paper", LSAOPass, (dict(algorithm="paper"),), True, "tab:orange")
 # the horizon estimator at the default's other settings, and the default's direction counts
 LSAO_HORIZON = Method("LSAO horizon", LSAOPass, tuple(dict(directions=k, estimator="horizon") for k in (6, 8, 16)),
                       True, "tab:purple")

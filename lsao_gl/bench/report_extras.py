@@ -8,7 +8,7 @@ from tqdm import tqdm
 
 from ..lsao_pass import LSAOPass
 from ..render import Camera, courtyard
-from ..settings import Settings
+from ..settings import PAPER_ALGORITHM, Settings
 from .baselines import HBAOPass
 from .harness import Harness
 from .peers import HBAOPlusPass, XeGTAOPass
@@ -59,7 +59,7 @@ def scaling(ctx, repeats: int, sizes=SCALING_SIZES) -> list:
     """The paper's scaling table (LSAO against HBAO K=16 N=32) with XeGTAO High and HBAO+."""
     rows = []
     yard = courtyard()
-    runs = (("paper", LSAOPass, dict(settings=Settings.preset("paper"))), ("default", LSAOPass, {}),
+    runs = (("paper", LSAOPass, dict(settings=Settings(**PAPER_ALGORITHM))), ("default", LSAOPass, {}),
             ("HBAO", HBAOPass, dict(directions=16, steps=32)), ("XeGTAO", XeGTAOPass, {}), ("HBAO+", HBAOPlusPass, {}))
     for size in tqdm(sizes, desc="scaling", unit="size", leave=False, disable=None):
         cam = Camera.framing(yard.bounds, yaw=30, pitch=25)

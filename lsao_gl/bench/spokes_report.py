@@ -18,7 +18,7 @@ import numpy as np
 
 from ..context import create_context
 from ..functional import ambient_obscurance
-from ..settings import PRESETS, Settings, make_settings
+from ..settings import PAPER_ALGORITHM, PRESETS, Settings, make_settings
 from ..testing.specks import dark_specks, error_specks
 from ..testing.spokes import sphere_on_floor, spoke_amplitude
 from ..testing.streaks import PITCHES, sphere_on_floor_at_pitch, streak_residual
@@ -34,7 +34,8 @@ CONFIGS = [("K = 16, one set (the default before the sets)", BEFORE),
            ("K = 8 in 4x4 sets", dict(directions=8, interleave=4)),
            ("K = 28, one set", dict(directions=28, interleave=1)),
            ("K = 32, one set", dict(directions=32, interleave=1)),
-           *((f"preset {name}", dict(settings=Settings.preset(name))) for name in PRESETS)]
+           *((f"preset {name}", dict(settings=Settings.preset(name))) for name in PRESETS),
+           ("the paper's algorithm (K = 16, one set, depth only; not a preset)", dict(settings=Settings(**PAPER_ALGORITHM)))]
 STAGES = ("linearize", "normals", "sweep_state", "sweep", "gather", "reconstruct", "total")
 TIMING_SIZE, QUICK_TIMING_SIZE = (1280, 720), (320, 180)
 TOP_DOWN = dict(yaw=30, pitch=80, fov_y=50)
