@@ -72,32 +72,20 @@ void upsample_pixel(ivec2 first, const int k) {
     ivec2 texel = first + ivec2(k % REDUCTION, k / REDUCTION);
     ivec2 pixel = texel - u_guard;
     if (any(lessThan(pixel, ivec2(0))) || any(greaterThanEqual(pixel, u_output_size))) return;
-#if KO_Z
-    float z = -1.0 - 1e-6 * float(texel.x);
-#else
     float z = fetch_z(texel);
-#endif
     if (is_sky(z)) {
         imageStore(u_visibility, pixel, vec4(1.0));
         return;
     }
     vec3 p = view_position_at(texel, z);
-#if KO_N
-    vec3 n = vec3(0.0, 0.0, 1.0 + 1e-20 * float(u_normals_unorm));
-#else
     vec3 n = unit_normal(texel);
-#endif
     float inv_tolerance = 1.0 / (MERGE_PLANE_TOLERANCE * length(p));
     // the pixel's centre from the cell's lower left texel, in reduced texels: within [0, 1)
     vec2 f = (vec2(k % REDUCTION, k / REDUCTION) + 0.5) / float(REDUCTION);
     // A pixel that no tap agrees with (the far side of a silhouette whose blocks kept the
     // near surface, a face narrower than a block) takes the least mismatched of them: the
     // FALLBACK term, far below any agreeing tap's weight, decides only then.
-#if KO_T
-    vec2 acc = tap(5, f, p, n, inv_tolerance);
-#else
     vec2 acc = SUM_TAPS(f, p, n, inv_tolerance);       // (sum of w V, sum of w)
-#endif
     // 0: every tap sky, or past the fallback's range
     imageStore(u_visibility, pixel, vec4(acc.y > 0.0 ? acc.x / acc.y : 1.0));
 }
