@@ -276,8 +276,8 @@ def flow_sections(ctx, repeats: int, quick: bool, out, load: float, timer: str) 
         "process's CPU time per frame (what other work on the machine takes does not count in it).", "",
         *flow.frame_sections(measured, size),
         "## The frontier: time against ray-traced error", "",
-        "Every LSAO preset and the paper's algorithm (a reference, not a preset) beside XeGTAO's four and HBAO+ (from the tables above); a method is on the frontier "
-        "when nothing faster has a lower error.", "",
+        "Every LSAO preset and the paper's algorithm (a reference, not a preset) beside XeGTAO's four and HBAO+ "
+        "(from the tables above); a method is on the frontier when nothing faster has a lower error.", "",
         *flow.frontier_section(measured, plot),
     ]
 

@@ -35,7 +35,8 @@ CONFIGS = [("K = 16, one set (the default before the sets)", BEFORE),
            ("K = 28, one set", dict(directions=28, interleave=1)),
            ("K = 32, one set", dict(directions=32, interleave=1)),
            *((f"preset {name}", dict(settings=Settings.preset(name))) for name in PRESETS),
-           ("the paper's algorithm (K = 16, one set, depth only; not a preset)", dict(settings=Settings(**PAPER_ALGORITHM)))]
+           ("the paper's algorithm (K = 16, one set, depth only; not a preset)",
+            dict(settings=Settings(**PAPER_ALGORITHM)))]
 STAGES = ("linearize", "normals", "sweep_state", "sweep", "gather", "reconstruct", "total")
 TIMING_SIZE, QUICK_TIMING_SIZE = (1280, 720), (320, 180)
 TOP_DOWN = dict(yaw=30, pitch=80, fov_y=50)
