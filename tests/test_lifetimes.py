@@ -100,6 +100,8 @@ def test_threads_borrow_contexts_so_memory_levels_off(demo_frame):
     import threading
     import lsao_gl
     from lsao_gl import functional
+    if not functional.CONTEXTS.available:
+        pytest.skip("no EGL: each thread makes its own context (the OSMesa fallback)")
     depth = demo_frame.depth[:24, :32].copy()
     results = []
 
@@ -113,15 +115,29 @@ def test_threads_borrow_contexts_so_memory_levels_off(demo_frame):
         for t in workers:
             t.join()
 
-    # warm up: every context the pool keeps (at most 8 idle: 8 threads at once borrow 8), their
-    # compiled shaders (the half-resolution default compiles 7 programs in each), the allocator
+    # warm up: every context the pool keeps, each with its compiled shaders (the half-resolution
+    # default compiles 7 programs, about 8 MB), held by 8 threads at once so that all 8 surely
+    # compile them (the pool is the process's: earlier tests may have filled it, and threads
+    # started one after another need not overlap, which left contexts to compile during the
+    # measurement: 29.7 MB once in CI), then the allocator
+    held = threading.Barrier(8)
+
+    def warm():
+        with functional.CONTEXTS.borrowed() as ctx:
+            lsao_gl.ambient_obscurance(depth, demo_frame.projection, ctx=ctx)
+            held.wait(timeout=60)
+
+    workers = [threading.Thread(target=warm) for _ in range(8)]
+    for t in workers:
+        t.start()
+    for t in workers:
+        t.join()
     for _ in range(4):
         round_of(8)
-    created, start = getattr(functional, "CONTEXTS", None), rss_mb()
-    created = created and created.created
+    created, start = functional.CONTEXTS.created, rss_mb()
     for _ in range(20):         # 80 threads more
         round_of()
     grown = rss_mb() - start
     assert grown < 24.0, grown                     # measured 4.0 to 4.6 MB (per-thread contexts: 325 MB)
-    assert functional.CONTEXTS.created - created <= 1        # no context made per thread
+    assert functional.CONTEXTS.created == created            # no context made per thread
     assert len(set(results)) == 1                  # and every thread's result bit-identical
