@@ -98,6 +98,7 @@ def test_threads_borrow_contexts_so_memory_levels_off(demo_frame):
     # about 4 MB behind in the driver per thread (119.6 to 356.5 MB over 12 rounds of 4 threads,
     # without bound for a pool that keeps making threads). Threads now borrow from one pool.
     import threading
+    import pytest
     import lsao_gl
     from lsao_gl import functional
     if not functional.CONTEXTS.available:
