@@ -54,9 +54,6 @@ MERGE_KERNELS = {2: (0.5, 1.0, 0.5), 4: (0.5, 1.0, 1.0, 1.0, 0.5)}
 # axis): wider than bilinear, so that a scene moving by a pixel does not flicker at the reduced
 # grid's period, and a pixel beside a silhouette finds taps of its own surface.
 UPSAMPLE_REACH = 2
-# Cells of the reduced grid per axis that one upsample invocation takes, per reduction (their
-# taps loaded once): 2 x 2 cells at half resolution load 25 taps for 16 pixels instead of 64.
-UPSAMPLE_BLOCK_CELLS = {2: 2, 4: 1}
 # A tap's weight where no tap agrees with the pixel's surface: far below any agreeing weight.
 UPSAMPLE_FALLBACK = 1.0e-6
 # A reduced texel whose centre's ray meets its chosen texel's tangent plane outside the depths of
