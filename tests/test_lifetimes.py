@@ -118,9 +118,9 @@ def test_threads_borrow_contexts_so_memory_levels_off(demo_frame):
 
     # warm up: every context the pool keeps, each with its compiled shaders (the half-resolution
     # default compiles 7 programs, about 8 MB), held by 8 threads at once so that all 8 surely
-    # compile them (the pool is the process's: earlier tests may have filled it, and threads
-    # started one after another need not overlap, which left contexts to compile during the
-    # measurement: 29.7 MB once in CI), then the allocator
+    # compile them (the pool is the process's, and threads started one after another need not
+    # overlap), then the allocator. (An upsample unrolled over 2 x 2 cells made this grow 25 to
+    # 34 MB after the suite's earlier files in a fresh clone: it was taken back out.)
     held = threading.Barrier(8)
 
     def warm():
