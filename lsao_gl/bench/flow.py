@@ -109,7 +109,8 @@ def _time(harness, frame, entries, repeats: int) -> list:
             p.release()
     out = []
     for runs in rounds:
-        ms, stages, _ = sorted(runs, key=lambda r: r[0])[(len(runs) - 1) // 2]
+        ms = statistics.median_low(r[0] for r in runs)       # a round's own figure: its stages go with it
+        stages = next(r[1] for r in runs if r[0] == ms)
         out.append((ms, stages, statistics.median(r[2] for r in runs)))
     return out
 

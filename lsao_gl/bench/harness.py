@@ -3,6 +3,7 @@ median of N interleaved rounds after a warm-up) and its visibility read back, th
 same inputs, and the ray-traced hits on the real triangles."""
 from __future__ import annotations
 
+import statistics
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,7 +97,7 @@ class Harness:
         for _ in range(self.repeats):
             for i, p in enumerate(passes):
                 rounds[i].append(self.once(p, frame))
-        return [sorted(r)[(len(r) - 1) // 2] for r in rounds]
+        return [statistics.median_low(r) for r in rounds]
 
     def screen_space_reference(self, frame: Frame, *, falloff: str = "inverse_square", radius: float | None = None,
                                seed: int = 0, **rays) -> np.ndarray:
