@@ -157,7 +157,7 @@ class ComputePass(abc.ABC):
         """Allocate for the current size and settings; ``visibility``: the output texture to
         keep (the app may hold it), of this size."""
         self.input_size = check_input_size(self.size, self.guard_band)
-        self._view_z = self.ctx.buffer(reserve=4 * self.input_size[0] * self.input_size[1])
+        self._view_z = self.ctx.texture(self.input_size, 1, dtype="f4")   # core/view.glsl
         if visibility is None:
             visibility = self.ctx.texture(self.size, 1, dtype="f4")
             visibility.filter = (moderngl.NEAREST, moderngl.NEAREST)
@@ -347,9 +347,9 @@ class ComputePass(abc.ABC):
             depth.use(TEXTURE_UNITS["INPUT"])
             if not linear and not depth.depth and not self._depth_range_checked(depth):
                 self._check_window_depth_texture(depth)
-            self._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
+            self._view_z.bind_to_image(IMAGE_UNITS["VIEW_Z"], read=True, write=True)
             self._stage("linearize", lin, grid_groups(self.input_size))
-            self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+            self.ctx.memory_barrier(moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
             self._compute(normals)
             # The app samples or reads the result next.
             self.ctx.memory_barrier(moderngl.TEXTURE_FETCH_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT
@@ -413,7 +413,7 @@ class ComputePass(abc.ABC):
 
     @abc.abstractmethod
     def _compute(self, normals) -> None:
-        """Dispatch the method's own stages; the view z buffer and the Frame block are bound."""
+        """Dispatch the method's own stages; the view z image and the Frame block are bound."""
 
     def _bind_normals(self, program, normals) -> None:
         self._sampler.use(TEXTURE_UNITS["INPUT"])

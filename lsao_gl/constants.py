@@ -2,7 +2,7 @@
 
 Every program the :class:`~lsao_gl.shaders.ShaderLibrary` compiles gets these as ``#define``s
 (:func:`glsl_defines`), so a shader cannot drift from Python: GLSL spells them ``SKY_Z``,
-``BINDING_VIEW_Z`` and so on.
+``BINDING_RECORDS``, ``IMAGE_VIEW_Z`` and so on.
 """
 from __future__ import annotations
 
@@ -67,13 +67,14 @@ MAX_SIZE = 8192            # texels per side: keeps every fixed-point expression
 
 # ---- binding points ------------------------------------------------------------------------
 # One table for the host's binds, the shaders' layout qualifiers and the GL state snapshot.
-STORAGE_BINDINGS = {"RECORDS": 0, "ORIENTATIONS": 1, "VIEW_Z": 2, "NORMALS": 3, "AUX": 4, "SEGMENTS": 5,
-                    "CHECKPOINTS": 6, "LOW_Z": 7, "BENT_NORMALS": 8, "COUNTERS": 9}
-                    # LOW_Z: the reduced-resolution pass's view z, written by the downsample (lsao_gl.reduced)
+STORAGE_BINDINGS = {"RECORDS": 0, "ORIENTATIONS": 1, "NORMALS": 3, "AUX": 4, "SEGMENTS": 5,
+                    "CHECKPOINTS": 6, "BENT_NORMALS": 8, "COUNTERS": 9}
 TEXTURE_UNITS = {"INPUT": 1, "ALBEDO": 2, "ROUGHNESS": 3,   # the app's inputs, read through the pass's sampler
                  "AUX": 4, "AUX2": 5}    # a pass's own intermediate textures (the peers' multi-stage passes)
+# VIEW_Z: the pass's view z (core/view.glsl), read by every stage after the linearize; AUX*: a
+# stage's intermediate images (AUX4, for the peers only, shares a unit that no peer binds).
 IMAGE_UNITS = {"OUTPUT": 0, "BENT_NORMALS": 1, "MULTI_BOUNCE": 2, "SPECULAR": 3,
-               "AUX": 4, "AUX2": 5, "AUX3": 6, "AUX4": 7}    # AUX*: the peers' intermediate images
+               "AUX": 4, "AUX2": 5, "AUX3": 6, "VIEW_Z": 7, "AUX4": 1}
 UNIFORM_BLOCKS = {"FRAME": 0, "LINES": 1}   # per-run values (lsao_gl.uniform_block)
 
 

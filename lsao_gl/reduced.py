@@ -83,7 +83,7 @@ class ReducedResolution:
         outer, inner, ctx = self.outer, self.inner, self.outer.ctx
         shaders = outer.shaders
         normal_switch = dict(REDUCTION=self.n, NORMALS=source)
-        inner._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["LOW_Z"])
+        inner._view_z.bind_to_image(IMAGE_UNITS["AUX"], read=False, write=True)
         self._low_planes.bind_to_image(IMAGE_UNITS["AUX2"], read=False, write=True)
         if self._low_normals is not None:
             self._low_normals.bind_to_image(IMAGE_UNITS["AUX3"], read=False, write=True)
@@ -102,14 +102,14 @@ class ReducedResolution:
         self.projection = projection.reframed(*self.ndc_scale)   # the reduced stages' frame
         inner._frame_block.write(FRAME.pack(inner.frame_values(self.projection)))
         inner._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
-        inner._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
+        inner._view_z.bind_to_image(IMAGE_UNITS["VIEW_Z"], read=True, write=False)
         inner._compute(self._low_normals)
         for table, values in ((outer.timings, inner.timings), (outer.dispatches, inner.dispatches)):
             for name, value in values.items():
                 table[name] = table.get(name, 0) + value
 
         outer._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
-        outer._view_z.bind_to_storage_buffer(STORAGE_BINDINGS["VIEW_Z"])
+        outer._view_z.bind_to_image(IMAGE_UNITS["VIEW_Z"], read=True, write=False)
         self._low_planes.bind_to_image(IMAGE_UNITS["AUX2"], read=True, write=False)
         up = shaders.compute("core/upsample.comp", **normal_switch)
         if source == 1:

@@ -22,7 +22,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 #include "core/normals.glsl"
 #include "core/planes.glsl"
-layout(std430, binding = BINDING_LOW_Z) writeonly buffer LowZ { float low_z[]; };
+layout(r32f, binding = IMAGE_AUX) uniform writeonly image2D u_low_z;     // the reduced pass's view z
 #if NORMALS
 layout(rgba32f, binding = IMAGE_AUX3) uniform writeonly image2D u_low_normals;   // the reduced pass reads a texture
 #endif
@@ -84,9 +84,8 @@ void main() {
             z = zs[i];
         }
     }
-    int index = low.y * u_low_input_size.x + low.x;
     if (is_sky(z)) {
-        low_z[index] = z;
+        imageStore(u_low_z, low, vec4(z));
 #if NORMALS
         imageStore(u_low_normals, low, vec4(0.0, 0.0, 1.0, 0.0));
 #endif
@@ -126,20 +125,20 @@ void main() {
     // covered one keeps its texel whatever its normal says (an app's normal-mapped normals).
     bool covered = on_surface == BLOCK;
     if (!covered && !meets) {
-        low_z[index] = SKY_Z;
+        imageStore(u_low_z, low, vec4(SKY_Z));
         imageStore(u_low_normals, low, vec4(0.0, 0.0, 1.0, 0.0));
         imageStore(u_low_planes, low, SKY_PLANE);
         return;
     }
     zc = clamp(zc, z_lo, z_hi);
-    low_z[index] = zc;
+    imageStore(u_low_z, low, vec4(zc));
     imageStore(u_low_normals, low, vec4(n, 0.0));
     uint bits = encode_normal(n);
     float w = -dot(decode_normal(bits), view_position(centre, zc));
     imageStore(u_low_planes, low, uvec4(floatBitsToUint(w), bits, 0u, 0u));
 #else
     float zc = on_surface == BLOCK ? from_affine(affine_sum / float(BLOCK)) : z_chosen;
-    low_z[index] = zc;
+    imageStore(u_low_z, low, vec4(zc));
     imageStore(u_low_planes, low, uvec4(floatBitsToUint(-zc), 0u, 0u, 0u));
 #endif
 }

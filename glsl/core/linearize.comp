@@ -6,6 +6,7 @@
 //          silhouette), and a silhouette's occluder keeps its pixels.
 #version 430
 layout(local_size_x = 8, local_size_y = 8) in;
+#define VIEW_Z_WRITER
 #include "core/view.glsl"
 
 #if SAMPLES
@@ -39,9 +40,9 @@ void main() {
         float zi = view_z_of(texelFetch(u_depth, texel, i).r);
         if (zi != SKY_Z && (z == SKY_Z || zi > z)) z = zi;
     }
-    view_z[texel.y * u_input_size.x + texel.x] = z;
+    imageStore(u_view_z, texel, vec4(z));
 #else
     float d = texelFetch(u_depth, texel, 0).r;
-    view_z[texel.y * u_input_size.x + texel.x] = view_z_of(d);
+    imageStore(u_view_z, texel, vec4(view_z_of(d)));
 #endif
 }

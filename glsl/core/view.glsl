@@ -1,4 +1,4 @@
-// Shared by every screen-space pass: view-space reconstruction, sky, falloff, the view z buffer,
+// Shared by every screen-space pass: view-space reconstruction, sky, falloff, the view z image,
 // and the dispatch order. Constants and binding points come from lsao_gl/constants.py (#defines).
 
 // Variant switches the host may leave out (an undefined macro in #if is an error on some drivers).
@@ -46,12 +46,17 @@ vec3 toward_eye(vec3 p) {
     return len > 0.0 ? -p / len : vec3(0.0, 0.0, 1.0);
 }
 
-// View z per input texel, row-major, written by linearize.comp. A storage buffer rather than
-// a texture: the passes fetch single texels by integer index, and on software renderers a
-// buffer load is far cheaper than a trip through the texture sampler.
-layout(std430, binding = BINDING_VIEW_Z) buffer ViewZ { float view_z[]; };
+// View z per input texel, written by linearize.comp (the reduced pass's by downsample.comp). An
+// image rather than a texture or a storage buffer: the passes fetch single texels by integer
+// index, and on llvmpipe an image load costs less than either (the reduced sweep 0.89x its time
+// with a buffer); on a GPU it reads the same 4 bytes.
+#ifdef VIEW_Z_WRITER
+layout(r32f, binding = IMAGE_VIEW_Z) uniform writeonly image2D u_view_z;
+#else
+layout(r32f, binding = IMAGE_VIEW_Z) uniform readonly image2D u_view_z;
 
-float fetch_z(ivec2 texel) { return view_z[texel.y * u_input_size.x + texel.x]; }
+float fetch_z(ivec2 texel) { return imageLoad(u_view_z, texel).r; }
+#endif
 
 float falloff(float dist) {
     float r2 = u_radius * u_radius;
