@@ -93,52 +93,78 @@ def test_a_given_library_is_used_even_when_empty(ctx):
     library.release()
 
 
-def test_threads_borrow_contexts_so_memory_levels_off(demo_frame):
-    # Each worker thread used to make its own context and release it when it ended, which left
-    # about 4 MB behind in the driver per thread (119.6 to 356.5 MB over 12 rounds of 4 threads,
-    # without bound for a pool that keeps making threads). Threads now borrow from one pool.
-    import threading
-    import pytest
-    import lsao_gl
-    from lsao_gl import functional
-    if not functional.CONTEXTS.available:
-        pytest.skip("no EGL: each thread makes its own context (the OSMesa fallback)")
-    depth = demo_frame.depth[:24, :32].copy()
-    results = []
+# The measurement runs in a process of its own: RSS there depends neither on what the suite's
+# earlier tests left in the pool's contexts nor on glibc's per-thread malloc arenas (threads
+# that allocate in parallel get arenas of their own, up to 8 per core, whose free space RSS
+# counts: after the suite's first 11 files this measured 16 MB for the same work that grew
+# 4.7 MB with the arenas bounded, and 24 to 34 MB with a larger upsample shader).
+_POOL_SCRIPT = r"""
+import json, os, threading
+import lsao_gl
+from lsao_gl import functional
+from lsao_gl.testing import analytic
 
-    def call():
-        results.append(lsao_gl.ambient_obscurance(depth, demo_frame.projection).tobytes())
+def rss_mb():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
 
-    def round_of(threads=4):
-        workers = [threading.Thread(target=call) for _ in range(threads)]
-        for t in workers:
-            t.start()
-        for t in workers:
-            t.join()
+if not functional.CONTEXTS.available:
+    print(json.dumps({"skip": True}))
+    raise SystemExit
+size = (72, 56)
+frame = analytic.demo_scene().render(analytic.default_camera(size), size)
+depth = frame.depth[:24, :32].copy()
+results = []
 
-    # warm up: every context the pool keeps, each with its compiled shaders (the half-resolution
-    # default compiles 7 programs, about 8 MB), held by 8 threads at once so that all 8 surely
-    # compile them (the pool is the process's, and threads started one after another need not
-    # overlap), then the allocator. (An upsample unrolled over 2 x 2 cells made this grow 25 to
-    # 34 MB after the suite's earlier files in a fresh clone: it was taken back out.)
-    held = threading.Barrier(8)
+def call():
+    results.append(lsao_gl.ambient_obscurance(depth, frame.projection).tobytes())
 
-    def warm():
-        with functional.CONTEXTS.borrowed() as ctx:
-            lsao_gl.ambient_obscurance(depth, demo_frame.projection, ctx=ctx)
-            held.wait(timeout=60)
-
-    workers = [threading.Thread(target=warm) for _ in range(8)]
+def round_of(threads=4):
+    workers = [threading.Thread(target=call) for _ in range(threads)]
     for t in workers:
         t.start()
     for t in workers:
         t.join()
-    for _ in range(4):
-        round_of(8)
-    created, start = functional.CONTEXTS.created, rss_mb()
-    for _ in range(20):         # 80 threads more
-        round_of()
-    grown = rss_mb() - start
-    assert grown < 24.0, grown                     # measured 4.0 to 4.6 MB (per-thread contexts: 325 MB)
-    assert functional.CONTEXTS.created == created            # no context made per thread
-    assert len(set(results)) == 1                  # and every thread's result bit-identical
+
+# warm up: every context the pool keeps, each with its compiled shaders, held by 8 threads at
+# once so that all 8 surely compile them (threads started one after another need not overlap),
+# then the allocator
+held = threading.Barrier(8)
+
+def warm():
+    with functional.CONTEXTS.borrowed() as ctx:
+        lsao_gl.ambient_obscurance(depth, frame.projection, ctx=ctx)
+        held.wait(timeout=60)
+
+workers = [threading.Thread(target=warm) for _ in range(8)]
+for t in workers:
+    t.start()
+for t in workers:
+    t.join()
+for _ in range(4):
+    round_of(8)
+created, start = functional.CONTEXTS.created, rss_mb()
+for _ in range(20):         # 80 threads more
+    round_of()
+print(json.dumps({"skip": False, "grown": rss_mb() - start, "created": functional.CONTEXTS.created - created,
+                  "distinct": len(set(results))}))
+"""
+
+
+def test_threads_borrow_contexts_so_memory_levels_off():
+    # Each worker thread used to make its own context and release it when it ended, which left
+    # about 4 MB behind in the driver per thread (119.6 to 356.5 MB over 12 rounds of 4 threads,
+    # without bound for a pool that keeps making threads). Threads now borrow from one pool.
+    import json
+    import subprocess
+    import sys
+    import pytest
+    env = {**os.environ, "MALLOC_ARENA_MAX": "2"}
+    run = subprocess.run([sys.executable, "-c", _POOL_SCRIPT], env=env, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    out = json.loads(run.stdout.strip().splitlines()[-1])
+    if out["skip"]:
+        pytest.skip("no EGL: each thread makes its own context (the OSMesa fallback)")
+    assert out["grown"] < 24.0, out["grown"]       # measured 4.0 to 4.7 MB (per-thread contexts: 325 MB)
+    assert out["created"] == 0                     # no context made per thread
+    assert out["distinct"] == 1                    # and every thread's result bit-identical
