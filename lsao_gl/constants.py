@@ -54,6 +54,11 @@ MERGE_KERNELS = {2: (0.5, 1.0, 0.5), 4: (0.5, 1.0, 1.0, 1.0, 0.5)}
 # axis): wider than bilinear, so that a scene moving by a pixel does not flicker at the reduced
 # grid's period, and a pixel beside a silhouette finds taps of its own surface.
 UPSAMPLE_REACH = 2
+# Cells of the reduced grid (x, y) that one upsample invocation takes, per reduction: their taps
+# are loaded once. 2 x 1 cells at half resolution load 20 taps for 8 pixels instead of 32 (the
+# stage 0.76x to 0.81x its CPU time; 2 x 2 cells, 25 for 16, gained no more); at a quarter
+# resolution a cell already holds 16 pixels and 2 x 1 measured no faster.
+UPSAMPLE_BLOCKS = {2: (2, 1), 4: (1, 1)}
 # A tap's weight where no tap agrees with the pixel's surface: far below any agreeing weight.
 UPSAMPLE_FALLBACK = 1.0e-6
 # A reduced texel whose centre's ray meets its chosen texel's tangent plane outside the depths of

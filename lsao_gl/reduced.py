@@ -25,7 +25,7 @@ from typing import Callable
 import moderngl
 
 from .compute_pass import grid_groups
-from .constants import IMAGE_UNITS, STORAGE_BINDINGS, UNIFORM_BLOCKS
+from .constants import IMAGE_UNITS, STORAGE_BINDINGS, UNIFORM_BLOCKS, UPSAMPLE_BLOCKS
 from .settings import Settings
 from .uniform_block import FRAME
 
@@ -111,7 +111,8 @@ class ReducedResolution:
         outer._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
         outer._view_z.bind_to_image(IMAGE_UNITS["VIEW_Z"], read=True, write=False)
         self._low_planes.bind_to_image(IMAGE_UNITS["AUX2"], read=True, write=False)
-        up = shaders.compute("core/upsample.comp", **normal_switch)
+        block = UPSAMPLE_BLOCKS[self.n]
+        up = shaders.compute("core/upsample.comp", BLOCK_X=block[0], BLOCK_Y=block[1], **normal_switch)
         if source == 1:
             outer._bind_normals(up, normals)
         elif source == 2:
@@ -122,7 +123,7 @@ class ReducedResolution:
         first, cells = self.upsample_cells()
         outer._set(up, {"u_low_output_size": inner.size, "u_low_guard": inner.guard_band,
                         "u_first_cell": first, "u_cells": cells})
-        outer._stage("upsample", up, grid_groups(cells))
+        outer._stage("upsample", up, grid_groups(tuple(-(-c // b) for c, b in zip(cells, block))))
 
     def upsample_cells(self) -> tuple:
         """(first, count) of the upsample's cells per axis: cell b holds the output pixels whose

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 from .. import segments
-from ..constants import MERGE_KERNELS
+from ..constants import MERGE_KERNELS, UPSAMPLE_BLOCKS
 from ..lsao_pass import LSAOPass
 from .peers import XEGTAO_MIPS, XEGTAO_PRESETS
 
@@ -31,15 +31,16 @@ def _rw(read: float, written: float) -> tuple:
 
 REDUCED_NORMAL = 16  # a reduced texel's normal (rgba32f)
 PLANE = 8            # a reduced texel's tangent plane for the upsample (rg32ui, glsl/core/planes.glsl)
-UPSAMPLE_TAPS = 16   # glsl/core/upsample.comp: 4 x 4 taps (plane and V) per cell of the reduced grid
+UPSAMPLE_TAP_SIDE = 4   # glsl/core/upsample.comp: 4 x 4 taps (plane and V) per cell of the reduced grid
 
 
 def reduced_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float = 0.0) -> dict:
     """{stage: (read, written)} of a pass at a reduced resolution: its linearize (and normals)
     at the input size, the downsample (every input texel, and the chosen texel's normal, per
     reduced texel), the reduced pass's own stages (:func:`lsao_bytes` of ``p.reduced.inner``,
-    its non-sky pixels estimated as ``non_sky`` / n^2) and the upsample (per cell of the reduced
-    grid its 16 taps of plane and V, per output pixel its depth and, where not sky, its normal)."""
+    its non-sky pixels estimated as ``non_sky`` / n^2) and the upsample (per block of cells of the
+    reduced grid, UPSAMPLE_BLOCKS, the taps of plane and V of its cells' 4 x 4 windows; per
+    output pixel its depth and, where not sky, its normal)."""
     inner = p.reduced.inner
     n = p.reduced.n
     n_in = p.input_size[0] * p.input_size[1]
@@ -54,8 +55,10 @@ def reduced_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: flo
     for stage, rw in lsao_bytes(inner, counts, non_sky // (n * n), checkpoint_depth).items():
         if stage != "linearize":     # the downsample wrote its view z
             out[stage] = rw
-    cells = math.prod(p.reduced.upsample_cells()[1])
-    out["upsample"] = _rw(cells * UPSAMPLE_TAPS * (PLANE + DEPTH) + DEPTH * n_out + non_sky * normal, DEPTH * n_out)
+    block = UPSAMPLE_BLOCKS[n]
+    blocks = math.prod(-(-c // b) for c, b in zip(p.reduced.upsample_cells()[1], block))
+    taps = math.prod(UPSAMPLE_TAP_SIDE + b - 1 for b in block)
+    out["upsample"] = _rw(blocks * taps * (PLANE + DEPTH) + DEPTH * n_out + non_sky * normal, DEPTH * n_out)
     return out
 
 
