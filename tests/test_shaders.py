@@ -105,3 +105,17 @@ def test_float_estimated_floor_division_is_exact(ctx, tmp_path):
     expected = cases[:, 0].astype(np.int64) // cases[:, 1]
     assert (out[:, 3] == expected).all()          # the integer version, as a check of the test
     assert (out[:, 2] == expected).all()
+
+
+def test_no_program_binds_two_images_to_one_unit():
+    """The image-unit table lets two names share a unit (the peers' AUX4 and BENT_NORMALS): no
+    shipped program may declare both, or one image would silently overwrite the other."""
+    import re
+    from lsao_gl.constants import IMAGE_UNITS
+    assert len(set(IMAGE_UNITS.values())) < len(IMAGE_UNITS)      # the sharing this test guards
+    for path in sorted(shader_dir().rglob("*.comp")):
+        name = path.relative_to(shader_dir()).as_posix()
+        source, _ = expand(name, {})
+        used = set(re.findall(r"binding\s*=\s*IMAGE_([A-Z0-9_]+)", source))
+        units = [IMAGE_UNITS[u] for u in used]
+        assert len(units) == len(set(units)), f"{name}: images {sorted(used)} share a unit"
