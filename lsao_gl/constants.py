@@ -48,6 +48,11 @@ MERGE_ALONE = 0.5
 # The reconstruction's weights per axis (offsets -reach..reach) by interleave n: a tent one block
 # wide, which gives each of the n x n sets the same total weight wherever it is centred.
 MERGE_KERNELS = {2: (0.5, 1.0, 0.5), 4: (0.5, 1.0, 1.0, 1.0, 0.5)}
+# Pixels (x, y) that one reconstruction invocation merges, by interleave n: the window their
+# kernels cover is loaded and decoded once, 16 texels for 4 pixels at n = 2 where one pixel
+# loaded 9 (the stage 0.56x to 0.72x its CPU time; 4 x 2 and 2 x 4 gained no more), 30 for 2 at
+# n = 4 (0.75x against one pixel; 2 x 2's 36 texels no longer unroll: 1.4x).
+RECONSTRUCT_BLOCKS = {2: (2, 2), 4: (2, 1)}
 
 # ---- reduced resolution (lsao_gl.reduced, glsl/core/upsample.comp) ---------------------------
 # The upsample's tent reaches this many reduced texels either side (2 x UPSAMPLE_REACH taps per

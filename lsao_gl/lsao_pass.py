@@ -14,7 +14,7 @@ import numpy as np
 from . import glstate, layout, segments
 from .compute_pass import ComputePass, check_input_size, grid_groups
 from .reduced import ReducedResolution, reduced_settings
-from .constants import (IMAGE_UNITS, MERGE_KERNELS, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS, WORK_COUNTERS,
+from .constants import (IMAGE_UNITS, MERGE_KERNELS, RECONSTRUCT_BLOCKS, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS, WORK_COUNTERS,
                         glsl_float_array)
 from .settings import ESTIMATORS, THICKNESS_MODES, Settings, make_settings
 from .shaders import ShaderLibrary
@@ -57,6 +57,13 @@ def shader_variant(settings: Settings) -> dict:
     return dict(FALLOFF_QUADRATIC=int(settings.falloff == "quadratic"),
                 ESTIMATOR=ESTIMATORS.index(settings.estimator), INTERLEAVE=settings.interleave,
                 BENT_NORMALS=int(settings.computes_bent_normals))
+
+
+def record_bytes(settings: Settings) -> int:
+    """Bytes of one record (a pixel's result for one orientation, glsl/core/lines.glsl):
+    (occlusion, measure) for the cosine estimator, the obscurance alone for the others; with
+    bent normals also two moments."""
+    return 16 if settings.computes_bent_normals else 8 if settings.estimator == "cosine" else 4
 
 
 def sweep_variant(settings: Settings, normal_source: int, plan: segments.SegmentPlan) -> dict:
@@ -217,8 +224,7 @@ class LSAOPass(ComputePass):
             self._objects.append(self.reduced)
             return
         w, h = self.size
-        # (occlusion, measure) or obscurance alone; with bent normals also two moments
-        width = 16 if s.computes_bent_normals else 8 if s.estimator == "cosine" else 4
+        width = record_bytes(s)
         self.record_bands = record_bands(h, width * s.orientation_count * w, record_margin(s),
                                          self._storage_block_limit())
         """Row bands of one sweep and gather each (one unless the records exceed a storage block)."""
@@ -297,9 +303,12 @@ class LSAOPass(ComputePass):
         the pixel's own records in place of the taps."""
         s = self.settings
         merge = s.interleave > 1
-        return dict(shader_variant(s), RECONSTRUCT=int(merge),
-                    UNIT_SPACING=int(s.line_spacing == 1 and s.sample_spacing == 1),
-                    NORMALS=source if merge else NO_NORMALS)
+        unit_spacing = s.line_spacing == 1 and s.sample_spacing == 1
+        pixel_bytes = record_bytes(s) * s.orientation_count
+        # unit spacing reads a pixel's own records, in 16-byte chunks where they fill them
+        chunks = pixel_bytes // 16 if unit_spacing and not s.computes_bent_normals and pixel_bytes % 16 == 0 else 0
+        return dict(shader_variant(s), RECONSTRUCT=int(merge), UNIT_SPACING=int(unit_spacing),
+                    RECORD_CHUNKS=chunks, RECORD_BYTES=record_bytes(s), NORMALS=source if merge else NO_NORMALS)
 
     def allocated_bytes(self) -> dict:
         sizes = super().allocated_bytes()
@@ -452,15 +461,18 @@ class LSAOPass(ComputePass):
             self._lines_block.write(self._lines_bytes(s, self.record_bands[0]))
         if merge:
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+            block = RECONSTRUCT_BLOCKS[s.interleave]
             reconstruct = self.shaders.compute("core/reconstruct.comp", NORMALS=source, INTERLEAVE=s.interleave,
-                                               BENT_NORMALS=int(s.computes_bent_normals),
+                                               BENT_NORMALS=int(s.computes_bent_normals), BLOCK_X=block[0],
+                                               BLOCK_Y=block[1],
                                                MERGE_KERNEL=glsl_float_array(MERGE_KERNELS[s.interleave]))
             self.ctx.memory_barrier(moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
             self._unmerged.bind_to_image(IMAGE_UNITS["AUX"], read=True, write=False)
             self._bind_output()
             if self.bent_normals is not None:
                 self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)
-            self._stage("reconstruct", reconstruct, self._pixel_groups())
+            self._stage("reconstruct", reconstruct,
+                        grid_groups(tuple(-(-v // b) for v, b in zip(self.size, block))))
 
     def _lighting(self, source: int, normals) -> None:
         s = self.settings

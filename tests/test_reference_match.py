@@ -81,6 +81,18 @@ def test_guard_band_matches_reference(ctx, g, extra):
     assert np.abs(gpu - ref).max() < 1e-4
 
 
+@pytest.mark.parametrize("interleave", [2, 4])
+def test_odd_sizes_match_reference(ctx, interleave):
+    """Sizes that the reconstruction's blocks (RECONSTRUCT_BLOCKS) do not divide: the last
+    column and row of blocks are partial, their windows clamped at the edges."""
+    size = (61, 37)
+    frame = analytic.demo_scene().render(analytic.default_camera(size), size)
+    gpu, ref = _compare(frame, ctx, True, interleave=interleave, resolution=1.0)
+    assert gpu.shape == (size[1], size[0])
+    assert np.abs(gpu - ref).max() < 1e-4
+    assert ref.min() < 0.9
+
+
 def test_orthographic_matches_reference(ctx):
     size = (64, 48)
     cam = analytic.Camera(analytic.look_at((0, 2.0, 3.0), (0, 0.5, -2.0)), orthographic(2.5, 64 / 48, 0.1, 20))

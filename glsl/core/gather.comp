@@ -6,7 +6,17 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/lines.glsl"
 
+#if RECORD_CHUNKS
+// A pixel's records are adjacent (lines.glsl) and fill whole 16-byte chunks: read them a chunk
+// at a time (half the loads of cosine records, a quarter of the others').
+layout(std430, binding = BINDING_RECORDS) readonly buffer Records { vec4 chunks[]; };
+const int RECORD_FLOATS = RECORD_BYTES / 4;
+#if RECORD_BYTES != 4 && RECORD_BYTES != 8
+#error "chunks of cosine (8-byte) or obscurance (4-byte) records"
+#endif
+#else
 layout(std430, binding = BINDING_RECORDS) readonly buffer Records { Record records[]; };
+#endif
 #if RECONSTRUCT
 // Interleaved direction sets: reconstruct.comp merges each pixel with its neighbours' sets. It
 // weighs each neighbour by its depth and normal: stored beside its V, (z, V, normal in
@@ -61,6 +71,25 @@ void main() {
 #endif
     float obscurance = 0.0;
     float total_weight = 0.0;
+#if RECORD_CHUNKS
+    // As the loop below at unit spacing (each orientation's own record, weight 1), in its order.
+    int first = record_index(0, texel) * RECORD_FLOATS / 4;
+    for (int c = 0; c < RECORD_CHUNKS; ++c) {
+        vec4 chunk = chunks[first + c];
+#if RECORD_BYTES == 8
+        obscurance += chunk.x;
+        total_weight += chunk.y;
+        obscurance += chunk.z;
+        total_weight += chunk.w;
+#else
+        obscurance += chunk.x;
+        obscurance += chunk.y;
+        obscurance += chunk.z;
+        obscurance += chunk.w;
+        total_weight += 4.0;
+#endif
+    }
+#else
     // The pixel's own direction set: that of its cell, swept over the cell's sub-image.
     ivec2 cell = texel % INTERLEAVE;
     ivec2 sub = texel / INTERLEAVE;
@@ -142,6 +171,7 @@ void main() {
 #endif
         }
     }
+#endif
     float v = total_weight > 0.0 ? 1.0 - obscurance / total_weight : 1.0;
     store(pixel, clamp(v, 0.0, 1.0));
 #if BENT_NORMALS

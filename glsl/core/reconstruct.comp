@@ -32,8 +32,22 @@ vec3 normal_of(vec4 entry) {
 #endif
 }
 
+// One invocation per block of BLOCK_X x BLOCK_Y pixels: the window of texels their kernels
+// cover is loaded and decoded (view position, unit normal) once for all of them, 16 texels for
+// 4 pixels with 2 x 2 blocks at interleave 2 where each pixel alone loaded 9.
+const float kernel[] = MERGE_KERNEL;
+const int reach = kernel.length() / 2;
+const ivec2 WINDOW = ivec2(BLOCK_X, BLOCK_Y) + 2 * reach;
+const int WINDOW_TEXELS = WINDOW.x * WINDOW.y;
+bool surface[WINDOW_TEXELS];     // in the output and not sky
+vec3 positions[WINDOW_TEXELS];   // view space
+vec3 normals[WINDOW_TEXELS];     // unit (0: none)
+float values[WINDOW_TEXELS];     // the texel's own set's V
+#if BENT_NORMALS
+vec3 bents[WINDOW_TEXELS];
+#endif
+
 // The pixel being merged, and the merge's running sums over its neighbours.
-ivec2 pixel;
 vec3 p, n;             // its view position and unit normal (0: none)
 float tolerance;       // its plane tolerance
 vec2 merged;           // (sum, weight) over neighbours on the same surface
@@ -43,20 +57,16 @@ float beside;          // the same-surface weight of the 8 adjacent pixels
 vec3 bent_merged, bent_continuous;
 #endif
 
-// Neighbour (dx, dy) into the sums. dx and dy are literals at every call (MERGE_NEIGHBOURS), so
-// that its kernel weight and offset fold into constants (the stage 0.7x to 0.93x its CPU time on
-// llvmpipe against a loop over the window, the output the same).
-void add_neighbour(const int dx, const int dy) {
-    const float kernel[] = MERGE_KERNEL;
-    const int reach = kernel.length() / 2;
-    ivec2 q = pixel + ivec2(dx, dy);
-    if ((dx == 0 && dy == 0) || any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, u_output_size))) return;
-    vec4 entry = imageLoad(u_unmerged, q);
-    float qz = entry.x;
-    if (is_sky(qz)) return;
-    vec3 d = view_position_at(q + u_guard, qz) - p;
+// Neighbour (dx, dy) of the block's pixel c into the sums. c, dx and dy are literals at every
+// call (MERGE_PIXEL), so that its kernel weight and window index fold into constants (the
+// stage 0.7x to 0.93x its CPU time on llvmpipe against a loop over the window, the output the
+// same).
+void add_neighbour(const ivec2 c, const int dx, const int dy) {
+    const int j = (c.y + dy + reach) * WINDOW.x + c.x + dx + reach;
+    if ((dx == 0 && dy == 0) || !surface[j]) return;
+    vec3 d = positions[j] - p;
     float w = kernel[dx + reach] * kernel[dy + reach];
-    float v = entry.y;
+    float v = values[j];
     bool adjacent = max(abs(dx), abs(dy)) == 1;
 #if NORMALS == 0
     w *= max(0.0, 1.0 - abs(d.z) / tolerance);
@@ -65,56 +75,54 @@ void add_neighbour(const int dx, const int dy) {
     w *= max(0.0, 1.0 - abs(dot(d, n)) / tolerance);
     continuous += w * vec2(v, 1.0);
 #if BENT_NORMALS
-    vec3 b = bent_at(q);
-    bent_continuous += w * b;
+    bent_continuous += w * bents[j];
 #endif
 #endif
 #if NORMALS != 0
-    w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(normal_of(entry), n));
+    w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(normals[j], n));
     merged += w * vec2(v, 1.0);
     beside += adjacent ? w : 0.0;
 #if BENT_NORMALS
-    bent_merged += w * b;
+    bent_merged += w * bents[j];
 #endif
 #endif
 }
 
 // Every neighbour of the window, row by row (the order of the sums).
 #if INTERLEAVE == 2
-#define MERGE_ROW(dy) add_neighbour(-1, dy); add_neighbour(0, dy); add_neighbour(1, dy)
-#define MERGE_NEIGHBOURS MERGE_ROW(-1); MERGE_ROW(0); MERGE_ROW(1)
+#define MERGE_ROW(c, dy) add_neighbour(c, -1, dy); add_neighbour(c, 0, dy); add_neighbour(c, 1, dy)
+#define MERGE_NEIGHBOURS(c) MERGE_ROW(c, -1); MERGE_ROW(c, 0); MERGE_ROW(c, 1)
 #elif INTERLEAVE == 4
-#define MERGE_ROW(dy) add_neighbour(-2, dy); add_neighbour(-1, dy); add_neighbour(0, dy); add_neighbour(1, dy); \
-    add_neighbour(2, dy)
-#define MERGE_NEIGHBOURS MERGE_ROW(-2); MERGE_ROW(-1); MERGE_ROW(0); MERGE_ROW(1); MERGE_ROW(2)
+#define MERGE_ROW(c, dy) add_neighbour(c, -2, dy); add_neighbour(c, -1, dy); add_neighbour(c, 0, dy); \
+    add_neighbour(c, 1, dy); add_neighbour(c, 2, dy)
+#define MERGE_NEIGHBOURS(c) MERGE_ROW(c, -2); MERGE_ROW(c, -1); MERGE_ROW(c, 0); MERGE_ROW(c, 1); MERGE_ROW(c, 2)
 #else
 #error "MERGE_NEIGHBOURS lists the windows of INTERLEAVE 2 and 4"
 #endif
 
-void main() {
-    pixel = ivec2(gl_GlobalInvocationID.xy);
+// Pixel c of the block starting at `first` (c a literal: see add_neighbour).
+void merge_pixel(ivec2 first, const ivec2 c) {
+    ivec2 pixel = first + c;
     if (any(greaterThanEqual(pixel, u_output_size))) return;
-    ivec2 texel = pixel + u_guard;
-    vec4 own_entry = imageLoad(u_unmerged, pixel);
-    float z = own_entry.x;      // the gather's fetch_z(texel)
-    if (is_sky(z)) {
+    const int j = (c.y + reach) * WINDOW.x + c.x + reach;
+    if (!surface[j]) {
         imageStore(u_visibility, pixel, vec4(1.0));
 #if BENT_NORMALS
         imageStore(u_bent_normals, pixel, vec4(0.0, 0.0, 1.0, 1.0));
 #endif
         return;
     }
-    p = view_position_at(texel, z);
-    n = normal_of(own_entry);
+    p = positions[j];
+    n = normals[j];
     tolerance = MERGE_PLANE_TOLERANCE * length(p);
-    merged = vec2(own_entry.y, 1.0);
+    merged = vec2(values[j], 1.0);
     continuous = merged;
     beside = 0.0;
 #if BENT_NORMALS
-    bent_merged = bent_at(pixel);
+    bent_merged = bents[j];
     bent_continuous = bent_merged;
 #endif
-    MERGE_NEIGHBOURS;
+    MERGE_NEIGHBOURS(c);
     float v = merged.x / merged.y;
 #if NORMALS != 0
     // A pixel whose surface no neighbour shares (a face one pixel wide, seen edge-on) would
@@ -127,6 +135,40 @@ void main() {
 #if BENT_NORMALS && NORMALS != 0
     vec3 bent = mix(bent_continuous / continuous.y, bent_merged / merged.y, joined);
     float bl = length(bent);
-    imageStore(u_bent_normals, pixel, vec4(bl > 0.0 ? bent / bl : bent_at(pixel), v));
+    imageStore(u_bent_normals, pixel, vec4(bl > 0.0 ? bent / bl : bents[j], v));
+#endif
+}
+
+// The block's pixels, row by row.
+#if BLOCK_X == 1
+#define MERGE_BLOCK_ROW(y) merge_pixel(first, ivec2(0, y))
+#elif BLOCK_X == 2
+#define MERGE_BLOCK_ROW(y) merge_pixel(first, ivec2(0, y)); merge_pixel(first, ivec2(1, y))
+#else
+#error "blocks of 1 or 2 pixels per axis"
+#endif
+#if BLOCK_Y != 1 && BLOCK_Y != 2
+#error "blocks of 1 or 2 pixels per axis"
+#endif
+
+void main() {
+    ivec2 first = ivec2(gl_GlobalInvocationID.xy) * ivec2(BLOCK_X, BLOCK_Y);
+    if (any(greaterThanEqual(first, u_output_size))) return;
+    for (int i = 0; i < WINDOW_TEXELS; ++i) {
+        // branch-free, so that the loop unrolls and the window stays in registers
+        ivec2 q = first + ivec2(i % WINDOW.x, i / WINDOW.x) - reach;
+        bool inside = all(greaterThanEqual(q, ivec2(0))) && all(lessThan(q, u_output_size));
+        vec4 entry = imageLoad(u_unmerged, clamp(q, ivec2(0), u_output_size - 1));
+        surface[i] = inside && !is_sky(entry.x);
+        positions[i] = view_position_at(q + u_guard, entry.x);
+        normals[i] = normal_of(entry);
+        values[i] = entry.y;
+#if BENT_NORMALS
+        bents[i] = bent_at(clamp(q, ivec2(0), u_output_size - 1));
+#endif
+    }
+    MERGE_BLOCK_ROW(0);
+#if BLOCK_Y == 2
+    MERGE_BLOCK_ROW(1);
 #endif
 }

@@ -28,7 +28,9 @@ RECEIVER_OPS = 120     # a receiver: tangent plane, slice frame and normal, the 
 VERTEX_OPS = 20        # a polyline vertex walked: direction and distance to it
 RISING_OPS = 45        # a vertex above the horizon: the piece's two-point integral (two falloffs)
 # The per-pixel stages, per output pixel.
-PIXEL_OPS = {"linearize": 6, "gather": 12, "reconstruct": 9 * 25, "normals": 40}
+# The reconstruction: 8 neighbour weights, and the decode (view position, normal) of the window's
+# texels, 4 per pixel in its 2 x 2 blocks.
+PIXEL_OPS = {"linearize": 6, "gather": 12, "reconstruct": 8 * 15 + 4 * 20, "normals": 40}
 # XeGTAO (glsl/bench/xegtao_main.comp) and HBAO+ (hbao_plus.comp): per sample and per slice/direction.
 XEGTAO_SAMPLE_OPS, XEGTAO_SLICE_OPS, XEGTAO_PIXEL_OPS = 25, 80, 150
 HBAO_SAMPLE_OPS, HBAO_PIXEL_OPS = 22, 60

@@ -12,13 +12,12 @@ from __future__ import annotations
 import math
 
 from .. import segments
-from ..constants import MERGE_KERNELS, UPSAMPLE_BLOCKS
-from ..lsao_pass import LSAOPass
+from ..constants import MERGE_KERNELS, RECONSTRUCT_BLOCKS, UPSAMPLE_BLOCKS
+from ..lsao_pass import LSAOPass, record_bytes
 from .peers import XEGTAO_MIPS, XEGTAO_PRESETS
 
 DEPTH = 4            # a view z (R32F / float buffer)
 NORMAL = 12          # an app normal (RGB32F)
-RECORD = 8           # a cosine record: (occlusion, measure)
 ORIENTATION = 64     # the std430 Orientation struct (lines.glsl)
 UNMERGED = 16        # the gather's (z, V, octahedral n) per pixel for the reconstruction (rgba32f)
 SLOPE_TAPS = 1       # depths a line sample reads beside its texel on a plane (slope_toward; up to 4 at edges)
@@ -71,7 +70,7 @@ def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float 
     s = p.settings
     n_in = p.input_size[0] * p.input_size[1]
     n_out = p.size[0] * p.size[1]
-    record = 16 if s.computes_bent_normals else RECORD if s.estimator == "cosine" else 4
+    record = record_bytes(s)
     normal = NORMAL if s.estimator != "paper" else 0
     out = {"linearize": _rw(DEPTH * n_in, DEPTH * n_in)}
     if "normals" in p.dispatches:
@@ -96,9 +95,12 @@ def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float 
     out["gather"] = _rw(DEPTH * n_out + non_sky * (s.orientation_count * taps * (record + (0 if unit else DEPTH))
                                                    + (normal if merged else 0)),
                         (UNMERGED if merged else DEPTH) * n_out)
-    if merged:     # each pixel's merge window of (z, V, n)
-        window = len(MERGE_KERNELS[s.interleave]) ** 2
-        out["reconstruct"] = _rw(UNMERGED * n_out + non_sky * (window - 1) * UNMERGED, DEPTH * n_out)
+    if merged:     # per block of RECONSTRUCT_BLOCKS pixels, the merge window of (z, V, n) they share
+        block = RECONSTRUCT_BLOCKS[s.interleave]
+        reach = len(MERGE_KERNELS[s.interleave]) // 2
+        blocks = math.prod(-(-c // b) for c, b in zip(p.size, block))
+        window = math.prod(b + 2 * reach for b in block)
+        out["reconstruct"] = _rw(blocks * window * UNMERGED, DEPTH * n_out)
     return out
 
 
