@@ -157,14 +157,27 @@ class ComputePass(abc.ABC):
         """Allocate for the current size and settings; ``visibility``: the output texture to
         keep (the app may hold it), of this size."""
         self.input_size = check_input_size(self.size, self.guard_band)
-        self._view_z = self.ctx.texture(self.input_size, 1, dtype="f4")   # core/view.glsl
+        # core/view.glsl; None: the stages linearize the app's depth where they read it
+        self._view_z = self.ctx.texture(self.input_size, 1, dtype="f4") if self._linearizes() else None
         if visibility is None:
             visibility = self.ctx.texture(self.size, 1, dtype="f4")
             visibility.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.visibility = visibility
         self._frame_block = self.ctx.buffer(reserve=FRAME.size)
-        self._objects = [self._view_z, self.visibility, self._frame_block]
+        self._objects = [obj for obj in (self._view_z, self.visibility, self._frame_block) if obj is not None]
         self._build()
+
+    def _linearizes(self) -> bool:
+        """Whether a run starts with the linearize stage into the view z image (subclass hook):
+        worth it where the stages read a texel's depth many times (a sweep: a line sample reads
+        up to 5); a pass whose full-resolution stages read it about once (a reduced resolution's
+        downsample and upsample) linearizes it where they read it instead."""
+        return True
+
+    def _view_z_defines(self) -> dict:
+        """The compile-time switches of a stage that reads this pass's view z (core/view.glsl
+        fetch_z): the view z image, or the app's depth bound for the run, linearized."""
+        return {} if self._view_z is not None else dict(VIEW_Z_FROM_DEPTH=1, **self._depth_switch)
 
     def _build(self) -> None:
         """Subclass hook: allocate what depends on size and settings (append to _objects)."""
@@ -342,20 +355,23 @@ class ComputePass(abc.ABC):
         try:
             self._frame_block.write(FRAME.pack(self.frame_values(projection)))
             self._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
-            lin = self.shaders.compute("core/linearize.comp", LINEAR_DEPTH=int(linear), SAMPLES=depth.samples)
-            self._sampler.use(TEXTURE_UNITS["INPUT"])
-            depth.use(TEXTURE_UNITS["INPUT"])
+            self._depth_switch = dict(LINEAR_DEPTH=int(linear), SAMPLES=depth.samples)
+            self._sampler.use(TEXTURE_UNITS["DEPTH"])
+            depth.use(TEXTURE_UNITS["DEPTH"])
             if not linear and not depth.depth and not self._depth_range_checked(depth):
                 self._check_window_depth_texture(depth)
-            self._view_z.bind_to_image(IMAGE_UNITS["VIEW_Z"], read=True, write=True)
-            self._stage("linearize", lin, grid_groups(self.input_size))
-            self.ctx.memory_barrier(moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
+            if self._view_z is not None:
+                lin = self.shaders.compute("core/linearize.comp", **self._depth_switch)
+                self._view_z.bind_to_image(IMAGE_UNITS["VIEW_Z"], read=True, write=True)
+                self._stage("linearize", lin, grid_groups(self.input_size))
+                self.ctx.memory_barrier(moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
             self._compute(normals)
             # The app samples or reads the result next.
             self.ctx.memory_barrier(moderngl.TEXTURE_FETCH_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT
                                     | moderngl.TEXTURE_UPDATE_BARRIER_BIT | moderngl.FRAMEBUFFER_BARRIER_BIT)
         finally:
             self._sampler.clear(TEXTURE_UNITS["INPUT"])
+            self._sampler.clear(TEXTURE_UNITS["DEPTH"])
             glstate.restore(saved)
         self._stale = None
         if self.profile:

@@ -80,6 +80,7 @@ MAX_SIZE = 8192            # texels per side: keeps every fixed-point expression
 STORAGE_BINDINGS = {"RECORDS": 0, "ORIENTATIONS": 1, "NORMALS": 3, "AUX": 4, "SEGMENTS": 5,
                     "CHECKPOINTS": 6, "BENT_NORMALS": 8, "COUNTERS": 9}
 TEXTURE_UNITS = {"INPUT": 1, "ALBEDO": 2, "ROUGHNESS": 3,   # the app's inputs, read through the pass's sampler
+                 "DEPTH": 6,             # (the depth: for the whole run, beside the normals on INPUT)
                  "AUX": 4, "AUX2": 5}    # a pass's own intermediate textures (the peers' multi-stage passes)
 # VIEW_Z: the pass's view z (core/view.glsl), read by every stage after the linearize; AUX*: a
 # stage's intermediate images (AUX4, for the peers only, shares a unit that no peer binds).

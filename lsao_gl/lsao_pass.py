@@ -205,6 +205,9 @@ class LSAOPass(ComputePass):
     def strength(self) -> float:
         return self.settings.strength
 
+    def _linearizes(self) -> bool:
+        return self.settings.resolution == 1.0
+
     def _build(self) -> None:
         s = self.settings
         self.bent_normals = self.multi_bounce = self.specular_occlusion = None
@@ -402,7 +405,7 @@ class LSAOPass(ComputePass):
             if self._normals_from_depth is None:
                 self._normals_from_depth = self.ctx.buffer(reserve=16 * self.input_size[0] * self.input_size[1])
                 self._objects.append(self._normals_from_depth)
-            from_depth = self.shaders.compute("core/normals.comp")
+            from_depth = self.shaders.compute("core/normals.comp", **self._view_z_defines())
             self._normals_from_depth.bind_to_storage_buffer(STORAGE_BINDINGS["NORMALS"])
             self._stage("normals", from_depth, grid_groups(self.input_size))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
@@ -480,7 +483,8 @@ class LSAOPass(ComputePass):
         rough_map = isinstance(roughness, moderngl.Texture)
         program = self.shaders.compute("core/lighting.comp", MULTI_BOUNCE=int(s.multi_bounce),
                                        SPECULAR_OCCLUSION=int(s.specular_occlusion), NORMALS=source,
-                                       ROUGHNESS_TEXTURE=int(rough_map), BENT_NORMALS=int(s.computes_bent_normals))
+                                       ROUGHNESS_TEXTURE=int(rough_map), BENT_NORMALS=int(s.computes_bent_normals),
+                                       **self._view_z_defines())
         self.visibility.bind_to_image(IMAGE_UNITS["OUTPUT"], read=True, write=True)   # V^strength in place
         if self.bent_normals is not None:
             self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=True, write=True)

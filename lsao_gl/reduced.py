@@ -87,7 +87,7 @@ class ReducedResolution:
         self._low_planes.bind_to_image(IMAGE_UNITS["AUX2"], read=False, write=True)
         if self._low_normals is not None:
             self._low_normals.bind_to_image(IMAGE_UNITS["AUX3"], read=False, write=True)
-        down = shaders.compute("core/downsample.comp", **normal_switch)
+        down = shaders.compute("core/downsample.comp", **normal_switch, **outer._view_z_defines())
         if source == 1:
             outer._bind_normals(down, normals)
         outer._set(down, {"u_low_input_size": inner.input_size})
@@ -109,10 +109,12 @@ class ReducedResolution:
                 table[name] = table.get(name, 0) + value
 
         outer._frame_block.bind_to_uniform_block(UNIFORM_BLOCKS["FRAME"])
-        outer._view_z.bind_to_image(IMAGE_UNITS["VIEW_Z"], read=True, write=False)
+        if outer._view_z is not None:
+            outer._view_z.bind_to_image(IMAGE_UNITS["VIEW_Z"], read=True, write=False)
         self._low_planes.bind_to_image(IMAGE_UNITS["AUX2"], read=True, write=False)
         block = UPSAMPLE_BLOCKS[self.n]
-        up = shaders.compute("core/upsample.comp", BLOCK_X=block[0], BLOCK_Y=block[1], **normal_switch)
+        up = shaders.compute("core/upsample.comp", BLOCK_X=block[0], BLOCK_Y=block[1], **normal_switch,
+                             **outer._view_z_defines())
         if source == 1:
             outer._bind_normals(up, normals)
         elif source == 2:

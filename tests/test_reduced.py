@@ -651,7 +651,8 @@ def test_allocated_bytes_include_the_reduced_pass(ctx, lib):
         assert sizes["reduced normals"] == 16 * lw * lh
         assert sizes["reduced view_z"] == 4 * lw * lh
         assert sizes["reduced visibility"] == 4 * inner.size[0] * inner.size[1]
-        assert sizes["view_z"] == 4 * 40 * 30 and sizes["visibility"] == 4 * 40 * 30
+        # no full-resolution view z: the downsample and the upsample linearize the app's depth
+        assert "view_z" not in sizes and sizes["visibility"] == 4 * 40 * 30
         assert {k[len("reduced "):] for k in sizes if k.startswith("reduced ")} >= set(inner.allocated_bytes())
     with make_pass(ctx, size, shaders=lib, resolution=0.5, estimator="paper") as p:
         assert "reduced normals" not in p.allocated_bytes()

@@ -6,9 +6,9 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 
 #if SAMPLES
-layout(binding = UNIT_INPUT) uniform sampler2DMS u_depth;
+layout(binding = UNIT_DEPTH) uniform sampler2DMS u_depth;
 #else
-layout(binding = UNIT_INPUT) uniform sampler2D u_depth;
+layout(binding = UNIT_DEPTH) uniform sampler2D u_depth;
 #endif
 layout(std430, binding = BINDING_AUX) buffer Range { uint low; uint high; };
 uniform ivec2 u_size;

@@ -11,6 +11,15 @@
 #ifndef BENT_NORMALS
 #define BENT_NORMALS 0
 #endif
+#ifndef VIEW_Z_FROM_DEPTH
+#define VIEW_Z_FROM_DEPTH 0
+#endif
+#ifndef SAMPLES
+#define SAMPLES 0
+#endif
+#ifndef LINEAR_DEPTH
+#define LINEAR_DEPTH 0
+#endif
 //
 // Conventions
 //   view space: right-handed, camera at the origin looking down -z (OpenGL).
@@ -46,12 +55,58 @@ vec3 toward_eye(vec3 p) {
     return len > 0.0 ? -p / len : vec3(0.0, 0.0, 1.0);
 }
 
+// The app's depth (window-space or linear; SAMPLES > 1: multisampled) as view z, sky SKY_Z: what
+// linearize.comp stores, and what the stages of a pass that skips it (VIEW_Z_FROM_DEPTH) read.
+#if defined(VIEW_Z_WRITER) || VIEW_Z_FROM_DEPTH
+#if SAMPLES
+layout(binding = UNIT_DEPTH) uniform sampler2DMS u_depth;
+#else
+layout(binding = UNIT_DEPTH) uniform sampler2D u_depth;
+#endif
+
+float view_z_of(float d) {
+#if LINEAR_DEPTH
+    // Distance along the view axis; anything not positive and finite is sky.
+    if (!(d > 0.0 && d < SKY_LIMIT)) return SKY_Z;
+    return -d;
+#else
+    if (!(d >= 0.0 && d <= 1.0) || d == u_far_depth) return SKY_Z;
+    float ndc = 2.0 * d - 1.0;
+    float den = ndc * u_proj_w.x - u_proj_z.x;
+    float z = (u_proj_z.y - ndc * u_proj_w.y) / den;
+    float w = u_proj_w.x * z + u_proj_w.y;
+    if (!(abs(z) < SKY_LIMIT) || !(w > 0.0)) return SKY_Z;   // at infinity or behind the eye
+    return z;
+#endif
+}
+
+// A multisampled texel resolves to the nearest of its samples (the largest view z that is not
+// sky): a pixel keeps one real surface, the one in front, instead of an average that lies on
+// none (a floating ridge at every silhouette), and a silhouette's occluder keeps its pixels.
+float depth_view_z(ivec2 texel) {
+#if SAMPLES
+    float z = SKY_Z;
+    for (int i = 0; i < SAMPLES; ++i) {
+        float zi = view_z_of(texelFetch(u_depth, texel, i).r);
+        if (zi != SKY_Z && (z == SKY_Z || zi > z)) z = zi;
+    }
+    return z;
+#else
+    return view_z_of(texelFetch(u_depth, texel, 0).r);
+#endif
+}
+#endif
+
 // View z per input texel, written by linearize.comp (the reduced pass's by downsample.comp). An
 // image rather than a texture or a storage buffer: the passes fetch single texels by integer
 // index, and on llvmpipe an image load costs less than either (the reduced sweep 0.89x its time
-// with a buffer); on a GPU it reads the same 4 bytes.
+// with a buffer); on a GPU it reads the same 4 bytes. A pass whose full-resolution stages read
+// each texel's depth about once (a reduced resolution's downsample and upsample) skips the
+// linearize and its image: they linearize the app's depth where they read it.
 #ifdef VIEW_Z_WRITER
 layout(r32f, binding = IMAGE_VIEW_Z) uniform writeonly image2D u_view_z;
+#elif VIEW_Z_FROM_DEPTH
+float fetch_z(ivec2 texel) { return depth_view_z(texel); }
 #else
 layout(r32f, binding = IMAGE_VIEW_Z) uniform readonly image2D u_view_z;
 

@@ -135,6 +135,9 @@ class ReducedPeer(_PeerPass):
     def allocated_bytes(self) -> dict:
         return {**super().allocated_bytes(), **self.reduced.allocated_bytes()}
 
+    def _linearizes(self) -> bool:
+        return False
+
     def _compute(self, normals) -> None:
         self.reduced.compute(1, normals, self._projection)
 

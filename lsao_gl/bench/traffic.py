@@ -34,8 +34,9 @@ UPSAMPLE_TAP_SIDE = 4   # glsl/core/upsample.comp: 4 x 4 taps (plane and V) per 
 
 
 def reduced_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float = 0.0) -> dict:
-    """{stage: (read, written)} of a pass at a reduced resolution: its linearize (and normals)
-    at the input size, the downsample (every input texel, and the chosen texel's normal, per
+    """{stage: (read, written)} of a pass at a reduced resolution: its normals from depth (if
+    any) at the input size, no linearize (the full-resolution stages read the app's depth where
+    they need it), the downsample (every input texel, and the chosen texel's normal, per
     reduced texel), the reduced pass's own stages (:func:`lsao_bytes` of ``p.reduced.inner``,
     its non-sky pixels estimated as ``non_sky`` / n^2) and the upsample (per block of cells of the
     reduced grid, UPSAMPLE_BLOCKS, the taps of plane and V of its cells' 4 x 4 windows; per
@@ -46,7 +47,7 @@ def reduced_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: flo
     n_low = inner.input_size[0] * inner.input_size[1]
     n_out = p.size[0] * p.size[1]
     normal = NORMAL if p.settings.estimator != "paper" else 0
-    out = {"linearize": _rw(DEPTH * n_in, DEPTH * n_in)}
+    out = {}        # no linearize: the stages below read the app's depth (DEPTH per texel read)
     if "normals" in p.dispatches:
         out["normals"] = _rw(5 * DEPTH * n_in, 16 * n_in)
     out["downsample"] = _rw(DEPTH * n_in + normal * n_low,
