@@ -127,6 +127,7 @@ class ComputePass(abc.ABC):
     radius: float
     depth_tolerance: float
     strength: float = 1.0
+    _view_z_fed = False      # see feed_view_z
 
     def __init__(self, ctx: moderngl.Context, size, guard_band: int, shaders: ShaderLibrary | None) -> None:
         check_context(ctx)
@@ -158,7 +159,8 @@ class ComputePass(abc.ABC):
         keep (the app may hold it), of this size."""
         self.input_size = check_input_size(self.size, self.guard_band)
         # core/view.glsl; None: the stages linearize the app's depth where they read it
-        self._view_z = self.ctx.texture(self.input_size, 1, dtype="f4") if self._linearizes() else None
+        needed = self._linearizes() or self._view_z_fed
+        self._view_z = self.ctx.texture(self.input_size, 1, dtype="f4") if needed else None
         if visibility is None:
             visibility = self.ctx.texture(self.size, 1, dtype="f4")
             visibility.filter = (moderngl.NEAREST, moderngl.NEAREST)
@@ -173,6 +175,15 @@ class ComputePass(abc.ABC):
         up to 5); a pass whose full-resolution stages read it about once (a reduced resolution's
         downsample and upsample) linearizes it where they read it instead."""
         return True
+
+    def feed_view_z(self) -> None:
+        """Another pass writes this one's view z image before its stages run (a reduced pass's
+        by the downsample, lsao_gl.reduced): it keeps the image whether or not it linearizes."""
+        self._view_z_fed = True
+        if self._view_z is None:
+            with glstate.kept_bindings(self.ctx):
+                self._view_z = self.ctx.texture(self.input_size, 1, dtype="f4")
+            self._objects.append(self._view_z)
 
     def _view_z_defines(self) -> dict:
         """The compile-time switches of a stage that reads this pass's view z (core/view.glsl

@@ -55,6 +55,7 @@ class ReducedResolution:
         self.n = n
         size, guard = reduced_layout(outer.size, outer.guard_band, n)
         self.inner = make_inner(size, guard)
+        self.inner.feed_view_z()     # the downsample writes it
         iw, ih = outer.input_size
         lw, lh = self.inner.input_size
         self.ndc_scale = (n * lw / iw, n * lh / ih)

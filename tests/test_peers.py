@@ -163,7 +163,7 @@ def test_hbao_plus_blur_matches_numpy(ctx):
 
 
 @pytest.mark.parametrize("cls, kw, stages", [
-    (XeGTAOPass, {}, {"linearize", "prefilter", "main", "denoise"}),
+    (XeGTAOPass, {}, {"prefilter", "main", "denoise"}),     # as shipped, the prefilter linearizes
     (HBAOPlusPass, {}, {"linearize", "ao", "blur_x", "blur_y"}),
     (HBAOPlusPass, dict(blur=False), {"linearize", "ao"})], ids=["xegtao", "hbao+", "hbao+ no blur"])
 def test_every_stage_is_timed(ctx, demo_frame, cls, kw, stages):

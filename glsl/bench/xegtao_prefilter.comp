@@ -1,4 +1,5 @@
-// XeGTAO pass 1: view depth and its 4 filtered MIPs, one 16x16 block per work group. Each
+// XeGTAO pass 1: view depth (from the app's depth, linearized here, as shipped; or a reduced
+// pass's view z) and its 4 filtered MIPs, one 16x16 block per work group. Each
 // coarser texel averages the four below it, weighted down where they lie well in front of
 // the farthest of them (so thin foreground does not bleed into the MIPs as a solid).
 #version 430
@@ -14,10 +15,7 @@ layout(r32f, binding = IMAGE_AUX4) uniform writeonly image2D u_mip4;
 
 shared float scratch[8][8];
 
-float depth_of(ivec2 texel) {
-    float z = fetch_z(clamp(texel, ivec2(0), u_input_size - 1));
-    return is_sky(z) ? XE_SKY_DEPTH : -z;
-}
+float depth_of(float z) { return is_sky(z) ? XE_SKY_DEPTH : -z; }
 
 float mip_filter(float d0, float d1, float d2, float d3) {
     float far_ = max(max(d0, d1), max(d2, d3));
@@ -31,7 +29,8 @@ void main() {
     ivec2 local = ivec2(gl_LocalInvocationID.xy);
     ivec2 base = ivec2(gl_WorkGroupID.xy) * 8 + local;
     ivec2 t = base * 2;
-    float d0 = depth_of(t), d1 = depth_of(t + ivec2(1, 0)), d2 = depth_of(t + ivec2(0, 1)), d3 = depth_of(t + ivec2(1, 1));
+    vec4 z = fetch_z_2x2(t);      // one gather of the raw depth where this stage linearizes it, as shipped
+    float d0 = depth_of(z.x), d1 = depth_of(z.y), d2 = depth_of(z.z), d3 = depth_of(z.w);
     imageStore(u_mip0, t, vec4(d0));
     imageStore(u_mip0, t + ivec2(1, 0), vec4(d1));
     imageStore(u_mip0, t + ivec2(0, 1), vec4(d2));

@@ -74,11 +74,17 @@ void main() {
     // kept as an index and a depth, so that the array stays in registers; an array indexed at
     // run time is a gather and a scatter per access on a CPU renderer)
     float zs[BLOCK];
+    for (int q = 0; q < BLOCK / 4; ++q) {      // in 2 x 2 quads
+        ivec2 corner = 2 * ivec2(q % (REDUCTION / 2), q / (REDUCTION / 2));
+        vec4 quad = fetch_z_2x2(first + corner);
+        for (int k = 0; k < 4; ++k) {
+            ivec2 at = corner + ivec2(k % 2, k / 2);
+            zs[at.y * REDUCTION + at.x] = all(lessThan(first + at, u_input_size)) ? quad[k] : SKY_Z;
+        }
+    }
     int nearest = 0;
     float z = SKY_Z;       // zs[nearest]
     for (int i = 0; i < BLOCK; ++i) {
-        ivec2 t = first + ivec2(i % REDUCTION, i / REDUCTION);
-        zs[i] = all(lessThan(t, u_input_size)) ? fetch_z(t) : SKY_Z;
         if (i == 0 || (!is_sky(zs[i]) && (is_sky(z) || zs[i] > z))) {
             nearest = i;
             z = zs[i];

@@ -113,6 +113,23 @@ layout(r32f, binding = IMAGE_VIEW_Z) uniform readonly image2D u_view_z;
 float fetch_z(ivec2 texel) { return imageLoad(u_view_z, texel).r; }
 #endif
 
+// The view z of the 2 x 2 texels from `first`: (0, 0), (1, 0), (0, 1), (1, 1), clamped to the
+// input's edges. Where a stage linearizes the app's depth itself, one gather (as XeGTAO's
+// prefilter reads its raw depth; on llvmpipe about a quarter of four fetches' time).
+#ifndef VIEW_Z_WRITER
+vec4 fetch_z_2x2(ivec2 first) {
+#if VIEW_Z_FROM_DEPTH && !SAMPLES
+    // the gather's components are its footprint's (0, 1), (1, 1), (1, 0), (0, 0)
+    vec4 d = textureGather(u_depth, vec2(first + 1) / vec2(u_input_size)).wzxy;
+    return vec4(view_z_of(d.x), view_z_of(d.y), view_z_of(d.z), view_z_of(d.w));
+#else
+    ivec2 last = u_input_size - 1;
+    return vec4(fetch_z(min(first, last)), fetch_z(min(first + ivec2(1, 0), last)),
+                fetch_z(min(first + ivec2(0, 1), last)), fetch_z(min(first + 1, last)));
+#endif
+}
+#endif
+
 float falloff(float dist) {
     float r2 = u_radius * u_radius;
 #if FALLOFF_QUADRATIC

@@ -82,9 +82,12 @@ class XeGTAOPass(_PeerPass):
     def _mipmapped(self, texture) -> bool:
         return texture is self._mips
 
+    def _linearizes(self) -> bool:
+        return False      # as shipped: the prefilter reads the raw depth (a 2 x 2 gather) and linearizes it
+
     def _compute(self, normals) -> None:
         iw, ih = self.input_size
-        prefilter = self.shaders.compute("bench/xegtao_prefilter.comp")
+        prefilter = self.shaders.compute("bench/xegtao_prefilter.comp", **self._view_z_defines())
         for level, unit in enumerate(("OUTPUT", "AUX", "AUX2", "AUX3", "AUX4")):
             self._mips.bind_to_image(IMAGE_UNITS[unit], read=False, write=True, level=level)
         self._stage("prefilter", prefilter, ((iw + 15) // 16, (ih + 15) // 16))
