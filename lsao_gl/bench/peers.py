@@ -21,7 +21,7 @@ import math
 import moderngl
 import numpy as np
 
-from ..compute_pass import ComputePass
+from ..compute_pass import ComputePass, grid_groups
 from ..constants import IMAGE_UNITS, TEXTURE_UNITS
 from ..projection import Projection
 from ..reduced import ReducedResolution
@@ -112,7 +112,8 @@ class XeGTAOPass(_PeerPass):
             texture.use(TEXTURE_UNITS[unit])
         self._bind_output()
         try:
-            self._stage("denoise", denoise, self._pixel_groups())
+            # two horizontal pixels per invocation, as shipped
+            self._stage("denoise", denoise, grid_groups(((self.size[0] + 1) // 2, self.size[1])))
         finally:
             self.sampler.clear(TEXTURE_UNITS["AUX"])
             self.sampler.clear(TEXTURE_UNITS["AUX2"])
