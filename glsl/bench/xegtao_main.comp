@@ -37,9 +37,6 @@ vec2 spatial_noise(ivec2 pixel) {
     return fract(0.5 + float(index) * vec2(0.75487766624669276, 0.56984029099805326));
 }
 
-// MIP 0 at a texel, clamped to the input's edge (as XeGTAO's clamp sampler reads it).
-float depth_of(ivec2 texel) { return texelFetch(u_depth_mips, clamp(texel, ivec2(0), u_input_size - 1), 0).r; }
-
 float depth_at(vec2 texel_centre, float mip) {
     return textureLod(u_depth_mips, texel_centre / vec2(u_input_size), mip).r;
 }
@@ -64,15 +61,18 @@ void main() {
     if (any(greaterThanEqual(pixel, u_output_size))) return;
     ivec2 texel = pixel + u_guard;
     vec2 centre = vec2(texel) + 0.5;
-    float depth = texelFetch(u_depth_mips, texel, 0).r;
+    // As shipped, the texel and its four neighbours in two gathers of MIP 0 (at the corners below
+    // left and above right of the texel): (-1, 0) (0, 0) (0, -1) (-1, -1) and (0, 1) (1, 1) (1, 0) (0, 0).
+    vec4 below_left = textureGather(u_depth_mips, vec2(texel) / vec2(u_input_size));
+    vec4 above_right = textureGather(u_depth_mips, vec2(texel + 1) / vec2(u_input_size));
+    float depth = below_left.y;
     if (!(depth < 0.5 * XE_SKY_DEPTH)) {
         imageStore(u_ao_term, pixel, vec4(1.0 / XE_TERM_SCALE));
         imageStore(u_edges, pixel, vec4(0.0));
         return;
     }
     // texel rows run upward (GL): "top" is the row above
-    float dl = depth_of(texel + ivec2(-1, 0)), dr = depth_of(texel + ivec2(1, 0));
-    float dt = depth_of(texel + ivec2(0, 1)), db = depth_of(texel + ivec2(0, -1));
+    float dl = below_left.x, dr = above_right.z, dt = above_right.x, db = below_left.z;
     imageStore(u_edges, pixel, vec4(pack_edges(depth_edges(depth, dl, dr, dt, db))));
 
     vec3 n = receiver_normal(texel);

@@ -106,17 +106,17 @@ def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float 
 
 
 def xegtao_bytes(size, guard: int, quality: str, non_sky: int) -> dict:
-    """XeGTAO's stages (glsl/bench/xegtao_*.comp): the prefilter reads the view depth and writes
-    its mip chain; the main pass reads 5 depths (edges), the normal and 2 x steps depth samples
-    per slice, and writes its term and edges; the denoise reads 5 edges and 9 terms."""
+    """XeGTAO's stages (glsl/bench/xegtao_*.comp), as shipped: the prefilter reads the app's depth
+    (no linearize stage) and writes its mip chain; the main pass gathers 8 depths (the texel and
+    its 4 neighbours for the edges, two gathers), reads the normal and 2 x steps depth samples per
+    slice, and writes its term and edges; the denoise gathers 12 edges and 16 terms per 2 pixels."""
     w, h = size
     n_in, n_out = (w + 2 * guard) * (h + 2 * guard), w * h
     slices, steps = XEGTAO_PRESETS[quality]
     mips = sum(4 ** -level for level in range(XEGTAO_MIPS))
-    return {"linearize": _rw(DEPTH * n_in, DEPTH * n_in),
-            "prefilter": _rw(DEPTH * n_in, DEPTH * mips * n_in),
-            "main": _rw(DEPTH * n_out + non_sky * (4 * DEPTH + NORMAL + slices * 2 * steps * DEPTH), 8 * n_out),
-            "denoise": _rw(n_out * (5 + 9) * 4, DEPTH * n_out)}
+    return {"prefilter": _rw(DEPTH * n_in, DEPTH * mips * n_in),
+            "main": _rw(8 * DEPTH * n_out + non_sky * (NORMAL + slices * 2 * steps * DEPTH), 8 * n_out),
+            "denoise": _rw(n_out * (12 + 16) // 2 * 4, DEPTH * n_out)}
 
 
 def hbao_plus_bytes(size, guard: int, non_sky: int, steps: int = 4, blur_radius: int = 4) -> dict:
