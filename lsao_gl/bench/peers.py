@@ -4,7 +4,9 @@ view-space normals, the projection), every stage timed:
 - :class:`XeGTAOPass` -- Intel's XeGTAO 1.30 (GameTechDev/XeGTAO): its quality presets, its
   default (ray-tracer-tuned) constants, Hilbert-curve R2 noise, the 5-MIP depth prefilter and
   one edge-aware denoise pass (its default "sharp" level). Its own target is cosine-weighted
-  binary visibility within the radius.
+  binary visibility within the radius. Its data flow as shipped: the prefilter gathers and
+  linearizes the raw depth (no separate linearize stage), the main pass gathers its edge
+  depths, the denoise takes two pixels per invocation from gathers.
 - :class:`HBAOPlusPass` -- NVIDIA HBAO+ (GFSDK_SSAO.h defaults): 8 directions x 4 steps within
   the radius, N.V bias 0.1, power 2, deinterleaved 4x4 jitter, cross-bilateral blur (radius 4,
   sharpness 16).
