@@ -30,6 +30,12 @@ def grid_groups(size) -> tuple:
     return tuple((v + GROUP_SIDE - 1) // GROUP_SIDE for v in size)
 
 
+def blocks_over(size, block) -> tuple:
+    """(x, y) blocks of ``block`` = (bx, by) items covering ``size`` (a stage that takes a block
+    of pixels or cells per invocation; the last ones partial)."""
+    return tuple(-(-v // b) for v, b in zip(size, block))
+
+
 def check_size(size) -> tuple:
     try:
         w, h = (int(v) for v in size)

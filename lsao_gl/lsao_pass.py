@@ -12,7 +12,7 @@ import moderngl
 import numpy as np
 
 from . import glstate, layout, segments
-from .compute_pass import ComputePass, check_input_size, grid_groups
+from .compute_pass import ComputePass, blocks_over, check_input_size, grid_groups
 from .reduced import ReducedResolution, reduced_settings
 from .constants import (IMAGE_UNITS, MERGE_KERNELS, RECONSTRUCT_BLOCKS, STORAGE_BINDINGS, TEXTURE_UNITS, UNIFORM_BLOCKS, WORK_COUNTERS,
                         glsl_float_array)
@@ -474,8 +474,7 @@ class LSAOPass(ComputePass):
             self._bind_output()
             if self.bent_normals is not None:
                 self.bent_normals.bind_to_image(IMAGE_UNITS["BENT_NORMALS"], read=False, write=True)
-            self._stage("reconstruct", reconstruct,
-                        grid_groups(tuple(-(-v // b) for v, b in zip(self.size, block))))
+            self._stage("reconstruct", reconstruct, grid_groups(blocks_over(self.size, block)))
 
     def _lighting(self, source: int, normals) -> None:
         s = self.settings

@@ -24,7 +24,7 @@ from typing import Callable
 
 import moderngl
 
-from .compute_pass import grid_groups
+from .compute_pass import blocks_over, grid_groups
 from .constants import IMAGE_UNITS, STORAGE_BINDINGS, UNIFORM_BLOCKS, UPSAMPLE_BLOCKS
 from .settings import Settings
 from .uniform_block import FRAME
@@ -126,7 +126,7 @@ class ReducedResolution:
         first, cells = self.upsample_cells()
         outer._set(up, {"u_low_output_size": inner.size, "u_low_guard": inner.guard_band,
                         "u_first_cell": first, "u_cells": cells})
-        outer._stage("upsample", up, grid_groups(tuple(-(-c // b) for c, b in zip(cells, block))))
+        outer._stage("upsample", up, grid_groups(blocks_over(cells, block)))
 
     def upsample_cells(self) -> tuple:
         """(first, count) of the upsample's cells per axis: cell b holds the output pixels whose

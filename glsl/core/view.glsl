@@ -115,7 +115,7 @@ float fetch_z(ivec2 texel) { return imageLoad(u_view_z, texel).r; }
 
 // The view z of the 2 x 2 texels from `first`: (0, 0), (1, 0), (0, 1), (1, 1), clamped to the
 // input's edges. Where a stage linearizes the app's depth itself, one gather (as XeGTAO's
-// prefilter reads its raw depth; on llvmpipe about a quarter of four fetches' time).
+// prefilter reads its raw depth; on llvmpipe about a third of four fetches' time).
 #ifndef VIEW_Z_WRITER
 vec4 fetch_z_2x2(ivec2 first) {
 #if VIEW_Z_FROM_DEPTH && !SAMPLES

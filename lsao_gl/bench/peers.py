@@ -23,7 +23,7 @@ import math
 import moderngl
 import numpy as np
 
-from ..compute_pass import ComputePass, grid_groups
+from ..compute_pass import ComputePass, blocks_over, grid_groups
 from ..constants import IMAGE_UNITS, TEXTURE_UNITS
 from ..projection import Projection
 from ..reduced import ReducedResolution
@@ -115,7 +115,7 @@ class XeGTAOPass(_PeerPass):
         self._bind_output()
         try:
             # two horizontal pixels per invocation, as shipped
-            self._stage("denoise", denoise, grid_groups(((self.size[0] + 1) // 2, self.size[1])))
+            self._stage("denoise", denoise, grid_groups(blocks_over(self.size, (2, 1))))
         finally:
             self.sampler.clear(TEXTURE_UNITS["AUX"])
             self.sampler.clear(TEXTURE_UNITS["AUX2"])

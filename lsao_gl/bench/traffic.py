@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from .. import segments
+from ..compute_pass import blocks_over
 from ..constants import MERGE_KERNELS, RECONSTRUCT_BLOCKS, UPSAMPLE_BLOCKS
 from ..lsao_pass import LSAOPass, record_bytes
 from .peers import XEGTAO_MIPS, XEGTAO_PRESETS
@@ -56,7 +57,7 @@ def reduced_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: flo
         if stage != "linearize":     # the downsample wrote its view z
             out[stage] = rw
     block = UPSAMPLE_BLOCKS[n]
-    blocks = math.prod(-(-c // b) for c, b in zip(p.reduced.upsample_cells()[1], block))
+    blocks = math.prod(blocks_over(p.reduced.upsample_cells()[1], block))
     taps = math.prod(UPSAMPLE_TAP_SIDE + b - 1 for b in block)
     out["upsample"] = _rw(blocks * taps * (PLANE + DEPTH) + DEPTH * n_out + non_sky * normal, DEPTH * n_out)
     return out
@@ -99,7 +100,7 @@ def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float 
     if merged:     # per block of RECONSTRUCT_BLOCKS pixels, the merge window of (z, V, n) they share
         block = RECONSTRUCT_BLOCKS[s.interleave]
         reach = len(MERGE_KERNELS[s.interleave]) // 2
-        blocks = math.prod(-(-c // b) for c, b in zip(p.size, block))
+        blocks = math.prod(blocks_over(p.size, block))
         window = math.prod(b + 2 * reach for b in block)
         out["reconstruct"] = _rw(blocks * window * UNMERGED, DEPTH * n_out)
     return out
