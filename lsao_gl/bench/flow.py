@@ -91,11 +91,11 @@ def scenes() -> list:
 
 
 def _time(harness, frame, entries, repeats: int) -> list:
-    """(whole-frame ms, that run's stage times, process CPU ms) per entry, each the median of
-    ``repeats`` rounds that interleave every method (the round of the median frame gives the
-    stages). On this shared machine a round now and then runs up to 2x faster or slower for every
-    stage alike (the linearize stage, the same work in every method, shows it): the fastest
-    round is such a lucky one, the median is not."""
+    """(whole-frame ms, that run's stage times, process CPU ms, every round's ms) per entry, the
+    first three the median of ``repeats`` rounds that interleave every method (the round of the
+    median frame gives the stages). On this shared machine a round now and then runs up to 2x
+    faster or slower for every stage alike (the linearize stage, the same work in every method,
+    shows it): the fastest round is such a lucky one, the median is not."""
     passes = [harness.open(cls, frame, **kwargs) for _, cls, kwargs in entries]
     rounds: list = [[] for _ in passes]
     try:
@@ -111,8 +111,19 @@ def _time(harness, frame, entries, repeats: int) -> list:
     for runs in rounds:
         ms = statistics.median_low(r[0] for r in runs)       # a round's own figure: its stages go with it
         stages = next(r[1] for r in runs if r[0] == ms)
-        out.append((ms, stages, statistics.median(r[2] for r in runs)))
+        out.append((ms, stages, statistics.median(r[2] for r in runs), [r[0] for r in runs]))
     return out
+
+
+def round_ratios(times: list, reference: list) -> tuple:
+    """(median, lower quartile, upper quartile) over the rounds of one method's frame time
+    divided by a reference method's in the same round: a slow stretch of the shared machine
+    slows both of a round, so the ratio of each round is steadier than the ratio of two medians."""
+    ratios = [t / r for t, r in zip(times, reference)]
+    if len(ratios) < 2:
+        return ratios[0], ratios[0], ratios[0]
+    low, mid, high = statistics.quantiles(ratios, n=4, method="inclusive")
+    return statistics.median(ratios), low, high
 
 
 def _errors(ctx, entries, scene, camera) -> list:
@@ -155,16 +166,18 @@ def frame_sections(measured, size) -> list:
     lines = []
     for name, entries, times, maes in measured:
         labels = [e[0] for e in entries]
-        old, xe = times[labels.index(OLD)][0], times[labels.index("XeGTAO high")][0]
-        xe_cpu = times[labels.index("XeGTAO high")][2]
+        old = times[labels.index(OLD)][0]
+        xe_cpu, xe_rounds = times[labels.index("XeGTAO high")][2:]
         rows = []
-        for label, (ms, stages, cpu), mae in zip(labels, times, maes):
+        for label, (ms, stages, cpu, rounds), mae in zip(labels, times, maes):
             parts = ", ".join(f"{k} {v:.0f}" for k, v in stages.items() if k != "total")
-            rows.append([label, f"{ms:.0f}", f"{ms / old:.2f}", f"{ms / xe:.2f}", f"{cpu / xe_cpu:.2f}", f"{mae:.4f}",
-                         parts])
+            ratio, low, high = round_ratios(rounds, xe_rounds)
+            rows.append([label, f"{ms:.0f}", f"{ms / old:.2f}", f"{ratio:.2f}", f"{low:.2f} to {high:.2f}",
+                         f"{cpu / xe_cpu:.2f}", f"{mae:.4f}", parts])
         lines += [f"### {name}, {size[0]}x{size[1]}", "",
-                  *markdown_table(["method", "ms", "/ old flow", "/ XeGTAO high", "CPU time / XeGTAO high",
-                                   f"MAE vs ray-traced ({ERROR_SIZE[0]}x{ERROR_SIZE[1]})", "stages (ms)"], rows), ""]
+                  *markdown_table(["method", "ms", "/ old flow", "/ XeGTAO high (per round)", "its quartiles",
+                                   "CPU time / XeGTAO high", f"MAE vs ray-traced ({ERROR_SIZE[0]}x{ERROR_SIZE[1]})",
+                                   "stages (ms)"], rows), ""]
     return lines
 
 
