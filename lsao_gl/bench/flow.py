@@ -187,13 +187,17 @@ def frontier_section(measured, plot_path=None) -> list:
     lines = []
     figures = []
     for name, entries, times, maes in measured:
-        points = [(label, t[0], mae) for (label, _, _), t, mae in zip(entries, times, maes)
-                  if not label.startswith(("old", "+"))]
+        kept = [(label, t, mae) for (label, _, _), t, mae in zip(entries, times, maes)
+                if not label.startswith(("old", "+"))]
+        points = [(label, t[0], mae) for label, t, mae in kept]
+        rounds = {label: t[3] for label, t, _ in kept}
         best = set(frontier([(t, e) for _, t, e in points]))
-        rows = [[label, f"{t:.0f}", f"{e:.4f}", "yes" if (t, e) in best else "", dominated_by(label, t, e, points)]
+        rows = [[label, f"{t:.0f}", f"{e:.4f}", "yes" if (t, e) in best else "",
+                 dominated_by(label, e, points, rounds)]
                 for label, t, e in sorted(points, key=lambda x: x[1])]
         lines += [f"### {name}", "", *markdown_table(["method", "ms", "MAE vs ray-traced", "on the frontier",
-                                                       "LSAO presets as fast with a lower error"], rows), ""]
+                                                       "LSAO presets as fast with a lower error (time / its, per round)"],
+                                                      rows), ""]
         figures.append((name, points, best))
     if plot_path is not None:
         _plot(figures, plot_path)
@@ -201,13 +205,20 @@ def frontier_section(measured, plot_path=None) -> list:
     return lines
 
 
-def dominated_by(label: str, ms: float, mae: float, points) -> str:
-    """For a peer's row: the LSAO presets that take at most its time with a lower error
-    ("none" when no preset does); empty for LSAO's own rows."""
+def dominated_by(label: str, mae: float, points, rounds: dict) -> str:
+    """For a peer's row: the LSAO presets with a lower error whose frame took at most the peer's
+    (the median over the rounds of the two frames' ratio in the same round), each with that
+    ratio ("none" when no preset does); empty for LSAO's own rows. ``rounds``: label -> the
+    frame time of every round."""
     if label.startswith("LSAO"):
         return ""
-    beat = [other for other, t, e in points if other.startswith("LSAO") and t <= ms and e < mae]
-    return ", ".join(b.split(" ", 1)[1] for b in beat) or "none"
+    beat = []
+    for other, _, e in points:
+        if other.startswith("LSAO") and e < mae:
+            ratio = round_ratios(rounds[other], rounds[label])[0]
+            if ratio <= 1.0:
+                beat.append(f"{other.split(' ', 1)[1]} ({ratio:.2f})")
+    return ", ".join(beat) or "none"
 
 
 def _plot(figures, path) -> None:
