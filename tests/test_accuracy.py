@@ -147,6 +147,22 @@ def test_frontier_and_interpolation():
     assert time_to_reach(pts, 0.01) is None and time_to_reach(pts, 0.5) == 1.0
 
 
+def test_round_ratios_and_dominance():
+    from lsao_gl.bench.flow import dominated_by, round_ratios
+    # a slow stretch of the machine (round 3) slows both methods: each round's own ratio is 0.8
+    ours, theirs = [8.0, 8.0, 16.0, 8.0], [10.0, 10.0, 20.0, 10.0]
+    assert round_ratios(ours, theirs) == (0.8, 0.8, 0.8)
+    ratio, low, high = round_ratios([9.0, 11.0, 10.0, 12.0, 8.0], [10.0] * 5)
+    assert (ratio, low, high) == (1.0, 0.9, 1.1)
+    assert round_ratios([5.0], [10.0]) == (0.5, 0.5, 0.5)
+    rounds = {"LSAO fast": ours, "LSAO slow": [12.0, 9.0, 24.0, 12.0], "peer": theirs}
+    points = [("LSAO fast", 8.0, 0.01), ("LSAO slow", 12.0, 0.01), ("peer", 10.0, 0.05)]
+    # per round the slow preset takes 1.2x, 0.9x, 1.2x, 1.2x the peer's time: not as fast
+    assert dominated_by("peer", 0.05, points, rounds) == "fast (0.80)"
+    assert dominated_by("peer", 0.005, points, rounds) == "none"     # a lower error than every preset
+    assert dominated_by("LSAO fast", 0.01, points, rounds) == ""
+
+
 def test_budget_comparison():
     from lsao_gl.bench.frontier import best_within, budgets_lost
     ours = [(1.0, 0.2), (2.0, 0.1), (4.0, 0.05)]
