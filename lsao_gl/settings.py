@@ -207,17 +207,23 @@ class Settings:
 # Chosen on the frontiers of docs/benchmark.md (1280x720) and docs/accuracy.md (320x180), each
 # the cheapest measured point of its error, within the floors of docs/spokes.md (every preset)
 # and docs/stability.md (the default): "medium" (the Settings defaults) is K = 8 in 2x2 sets at
-# half resolution, receivers only; K = 6 there measured the same error for 0.9x its time but
-# flickers more (stability 0.0030 against 0.0026, where the full-resolution pass has 0.0027).
+# half resolution, receivers only; K = 6 there ("low") measures the same error for 0.87x to 0.91x
+# its time and flickers as little (stability 0.0026 against 0.0025; the floor 0.0027), but streaks
+# more at grazing angles: 0.0026 at pitch 30 with any stack of 10 or more (the default's floor is
+# 0.0025), 0.0030 with 8. Merging the sets over 4 pixels instead of 2 brings K = 6 within the
+# streak floor, but either costs more error than the floors allow or a reconstruction that takes
+# back what K = 6 saves (docs/measurements.md).
 # "high" is the previous default (full resolution, every texel): K = 6 with receivers only there
 # measured less error on the courtyard but grazing streaks of 0.0041 (docs/spokes.md's floor: 0.003).
 # A stack of 8 (the default) rather than 16 walks 0.58x the vertices per receiver at half
 # resolution (the sweep's largest cost) for the same error at 320x180 on every report scene
-# (within 2e-4) and grazing streaks of 0.0023 (0.0019 with 16; 6 reach the default's floor, 0.0025;
-# "low" with 8: 0.0030, so it keeps 16).
+# (within 2e-4) and grazing streaks of 0.0023 (0.0019 with 16; 6 reach the default's floor, 0.0025).
+# "low" keeps 10: it streaks as little as with 16 (0.0026), walks fewer vertices (0.92x and 0.94x
+# the frame of "low" with 16 at 1280x720) and errs the same (within 1e-4 at 320x180); with 8 it
+# streaks 0.0030.
 PRESETS = {
     "fast": dict(resolution=0.25),
-    "low": dict(directions=6, stack_capacity=16),
+    "low": dict(directions=6, stack_capacity=10),
     "medium": dict(),
     "high": dict(resolution=1.0, dense_occluders=True, stack_capacity=16),
     "ultra": dict(resolution=1.0, directions=16, stack_capacity=32, dense_occluders=True),
