@@ -220,13 +220,15 @@ class Settings:
 # (within 2e-4) and grazing streaks of 0.0023 (0.0019 with 16; 6 reach the default's floor, 0.0025).
 # "low" keeps 10: it streaks as little as with 16 (0.0026), walks fewer vertices (0.92x and 0.94x
 # the frame of "low" with 16 at 1280x720) and errs the same (within 1e-4 at 320x180); with 8 it
-# streaks 0.0030.
+# streaks 0.0030. "ultra" keeps 24: 0.92x its frame with 32 at 1280x720, the same streaks (0.0013)
+# and error within 1e-4 at 320x180 (16: 0.76x and 0.84x, but 2e-4 more error on the courtyard
+# and the spheres, about high's).
 PRESETS = {
     "fast": dict(resolution=0.25),
     "low": dict(directions=6, stack_capacity=10),
     "medium": dict(),
     "high": dict(resolution=1.0, dense_occluders=True, stack_capacity=16),
-    "ultra": dict(resolution=1.0, directions=16, stack_capacity=32, dense_occluders=True),
+    "ultra": dict(resolution=1.0, directions=16, stack_capacity=24, dense_occluders=True),
 }
 
 # The paper's algorithm (Timonen 2013: one set of K = 16 directions at full resolution, depth
