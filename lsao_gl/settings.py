@@ -212,7 +212,7 @@ class Settings:
 # more at grazing angles: 0.0026 at pitch 30 with any stack of 10 or more (the default's floor is
 # 0.0025), 0.0030 with 8. Merging the sets over 4 pixels instead of 2 brings K = 6 within the
 # streak floor, but either costs more error than the floors allow or a reconstruction that takes
-# back what K = 6 saves (docs/measurements.md).
+# back what K = 6 saves (docs/measurements.md, "Why the default keeps K = 8").
 # "high" is the previous default (full resolution, every texel): K = 6 with receivers only there
 # measured less error on the courtyard but grazing streaks of 0.0041 (docs/spokes.md's floor: 0.003).
 # A stack of 8 (the default) rather than 16 walks 0.58x the vertices per receiver at half
