@@ -122,8 +122,8 @@ def round_ratios(times: list, reference: list) -> tuple:
     ratios = [t / r for t, r in zip(times, reference)]
     if len(ratios) < 2:
         return ratios[0], ratios[0], ratios[0]
-    low, mid, high = statistics.quantiles(ratios, n=4, method="inclusive")
-    return statistics.median(ratios), low, high
+    low, median, high = statistics.quantiles(ratios, n=4, method="inclusive")
+    return median, low, high
 
 
 def _errors(ctx, entries, scene, camera) -> list:
