@@ -153,7 +153,7 @@ class Settings:
             raise ValueError(f"resolution must be one of {RESOLUTIONS}, got {self.resolution!r}")
         if self.computes_bent_normals and self.resolution != 1.0:
             raise ValueError("bent_normals and specular_occlusion need resolution=1.0 (the upsample carries V only; "
-                             f"presets high, ultra), got resolution={self.resolution}")
+                             f"Settings.preset(name, resolution=1.0, ...)), got resolution={self.resolution}")
         if self.computes_bent_normals and self.estimator != "cosine":
             raise ValueError("bent_normals and specular_occlusion need estimator='cosine' (the cosine-weighted "
                              f"slice integral), got {self.estimator!r}")
@@ -192,7 +192,8 @@ class Settings:
     @classmethod
     def preset(cls, name: str, **overrides) -> "Settings":
         """Named quality levels: ``fast`` (a quarter of the resolution), ``low``, ``medium`` (the
-        default: half resolution), ``high``, ``ultra`` (full resolution). The paper's algorithm
+        default), ``high``, ``ultra`` (half resolution; for small outputs, about 640x360 and
+        below, ``resolution=1.0`` lowers the error more than any of them). The paper's algorithm
         is not one of them (its spokes and streaks exceed every preset's floor): ``PAPER_ALGORITHM``."""
         if name == "paper":
             raise ValueError("'paper' is not a preset (the paper's algorithm shows spokes and grazing streaks that "
@@ -204,31 +205,29 @@ class Settings:
         return cls(**{**base, **overrides})
 
 
-# Chosen on the frontiers of docs/benchmark.md (1280x720) and docs/accuracy.md (320x180), each
-# the cheapest measured point of its error, within the floors of docs/spokes.md (every preset)
-# and docs/stability.md (the default): "medium" (the Settings defaults) is K = 8 in 2x2 sets at
-# half resolution, receivers only; K = 6 there ("low") measures the same error for 0.87x to 0.91x
-# its time and flickers as little (stability 0.0026 against 0.0025; the floor 0.0027), but streaks
-# more at grazing angles: 0.0026 at pitch 30 with any stack of 10 or more (the default's floor is
-# 0.0025), 0.0030 with 8. Merging the sets over 4 pixels instead of 2 brings K = 6 within the
-# streak floor, but either costs more error than the floors allow or a reconstruction that takes
-# back what K = 6 saves (docs/measurements.md, "Why the default keeps K = 8").
-# "high" is the previous default (full resolution, every texel): K = 6 with receivers only there
-# measured less error on the courtyard but grazing streaks of 0.0041 (docs/spokes.md's floor: 0.003).
-# A stack of 8 (the default) rather than 16 walks 0.58x the vertices per receiver at half
-# resolution (the sweep's largest cost) for the same error at 320x180 on every report scene
-# (within 2e-4) and grazing streaks of 0.0023 (0.0019 with 16; 6 reach the default's floor, 0.0025).
-# "low" keeps 10: it streaks as little as with 16 (0.0026), walks fewer vertices (0.92x and 0.94x
-# the frame of "low" with 16 at 1280x720) and errs the same (within 1e-4 at 320x180); with 8 it
-# streaks 0.0030. "ultra" keeps 24: 0.92x its frame with 32 at 1280x720, the same streaks (0.0013)
-# and error within 1e-4 at 320x180 (16: 0.76x and 0.84x, but 2e-4 more error on the courtyard
-# and the spheres, about high's).
+# Chosen on the frontier of docs/benchmark.md (1280x720: time against ray-traced error, both bench
+# scenes) and checked on docs/accuracy.md's scenes, within the floors of docs/spokes.md (every
+# preset) and docs/stability.md (the default); the measurements are in docs/measurements.md.
+# Every preset sweeps at half resolution or less: at 1280x720 full resolution measured no lower
+# error than half resolution with a stack of 16 ("high"), for 2.6x to 3.9x its time; it halves
+# the error only at small outputs (320x180), where resolution=1.0 is worth its cost
+# ("Resolution against output size").
+# "medium" (the Settings defaults) is K = 8 in 2x2 sets, a stack of 8, receivers only; K = 6
+# there ("low") measures the same error for 0.87x to 0.91x its time and flickers as little
+# (stability 0.0026 against 0.0025; the floor 0.0027), but streaks more at grazing angles: 0.0026
+# at pitch 30 with any stack of 10 or more (the default's floor is 0.0025), 0.0030 with 8; wider
+# merges that fix it cost what K = 6 saves or more error than the floors allow ("Why the default
+# keeps K = 8"). "low" keeps a stack of 10: it streaks as little as with 16 and errs the same at
+# 320x180 (within 1e-4), 0.92x to 0.94x the frame. "high" is medium with a stack of 16: at
+# 1280x720 the error of the previous full-resolution ultra (within 4e-4) and streaks of 0.0019.
+# "ultra" adds K = 12: streaks 0.0015, stability 0.0023; K = 16 errs the same and takes its
+# gather + reconstruction past 1.5x XeGTAO's denoise on the spheres.
 PRESETS = {
     "fast": dict(resolution=0.25),
     "low": dict(directions=6, stack_capacity=10),
     "medium": dict(),
-    "high": dict(resolution=1.0, dense_occluders=True, stack_capacity=16),
-    "ultra": dict(resolution=1.0, directions=16, stack_capacity=24, dense_occluders=True),
+    "high": dict(stack_capacity=16),
+    "ultra": dict(directions=12, stack_capacity=16),
 }
 
 # The paper's algorithm (Timonen 2013: one set of K = 16 directions at full resolution, depth

@@ -18,8 +18,8 @@ SMALL = ["--size", "64x40", "--quiet"]
 
 def test_render_demo_png_and_exr(tmp_path, ctx):
     png, exr = tmp_path / "lit.png", tmp_path / "lit.exr"
-    # full resolution: at 64x40 the default's half (32x20) leaves the courtyard's AO faint
-    assert cli.main(["render", "--demo", *SMALL, "--preset", "high", "--out", str(png), "--out", str(exr),
+    # full resolution: at 64x40 the presets' half (32x20) leaves the courtyard's AO faint
+    assert cli.main(["render", "--demo", *SMALL, "--preset", "high", "--resolution", "1", "--out", str(png), "--out", str(exr),
                      "--extra-channels"]) == 0
     image = np.asarray(Image.open(png))
     assert image.shape == (40, 64, 3) and image.dtype == np.uint8 and image.std() > 5
@@ -62,7 +62,7 @@ def test_exr_colour_is_linear_in_visibility(tmp_path, ctx):
     # lit = albedo * (ambient * V + sun * n.l): on one flat material, linear radiance is an affine
     # function of the AO channel's V. Display-encoded values are not.
     lit, flat = tmp_path / "lit.exr", tmp_path / "flat.exr"
-    argv = ["render", "--demo", "--size", "96x60", "--quiet", "--pitch", "40", "--preset", "high"]
+    argv = ["render", "--demo", "--size", "96x60", "--quiet", "--pitch", "40", "--preset", "high", "--resolution", "1"]
     assert cli.main([*argv, "--out", str(lit), "--out", str(tmp_path / "lit.png"), "--extra-channels"]) == 0
     assert cli.main([*argv, "--mode", "lit_no_ao", "--out", str(flat)]) == 0
     with_ao, without = load_exr(lit), load_exr(flat)

@@ -208,17 +208,24 @@ def test_pass_lifetime(ctx, demo_frame):
 
 
 def test_presets_run_and_are_ordered_by_work(ctx):
-    # Each preset runs; lower presets sweep fewer samples (orientations / (line x sample
-    # spacing)). Their measured prices are in docs/accuracy.md, not asserted here.
-    frame = analytic.demo_scene().render(analytic.default_camera((64, 48)), (64, 48))
+    # Each preset runs; higher presets do more of the sweep's counted work: line samples, and
+    # the polyline vertices their receivers walk (the stack's capacity bounds them). Their
+    # measured prices are in docs/benchmark.md and docs/accuracy.md, not asserted here.
+    frame = analytic.demo_scene().render(analytic.default_camera((128, 96)), (128, 96))
+    depth = ctx.texture((128, 96), 1, frame.depth.tobytes(), dtype="f4")
     work = {}
     for name in ("fast", "low", "medium", "high", "ultra"):
-        s = lsao_gl.Settings.preset(name)
-        v = lsao_gl.ambient_obscurance(frame.depth, frame.projection, ctx=ctx, **dataclasses.asdict(s))
+        with lsao_gl.LSAOPass(ctx, (128, 96), settings=lsao_gl.Settings.preset(name)) as ao:
+            ao.count_work = True
+            ao.run(depth, frame.projection, linear_depth=False)
+            v = ao.read()
+            counts = ao.work_counts()["sweep"]
         assert np.isfinite(v).all() and v.min() < 0.95
-        # line samples per output pixel: orientations over the spacings, at the reduced size
-        work[name] = s.directions * s.resolution ** 2 * s.samples_per_receiver / (s.line_spacing * s.sample_spacing)
-    assert work["fast"] < work["low"] < work["medium"] < work["high"] < work["ultra"]
+        work[name] = (counts["samples"], counts["vertices_walked"])
+    depth.release()
+    order = ("fast", "low", "medium", "high", "ultra")
+    for lower, higher in zip(order, order[1:]):
+        assert all(a <= b for a, b in zip(work[lower], work[higher])) and work[lower] != work[higher], work
     assert lsao_gl.Settings.preset("medium") == lsao_gl.Settings()
     assert lsao_gl.Settings.preset("low", radius=2.0).radius == 2.0
     with pytest.raises(ValueError, match="unknown preset"):

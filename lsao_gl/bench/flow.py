@@ -183,7 +183,7 @@ def frame_sections(measured, size) -> list:
 
 def frontier_section(measured, plot_path=None) -> list:
     """The frontier per scene: every LSAO preset, XeGTAO's four and HBAO+ (the flow's steps left
-    out: the default appears as LSAO high)."""
+    out: the default appears as LSAO medium)."""
     lines = []
     figures = []
     for name, entries, times, maes in measured:

@@ -95,7 +95,7 @@ def run_gpu(out: Path | None = Path("docs/gpu.md"), sizes=SIZES, frames: int = 3
                 progress.update()
             frame.release()
             harness.release()
-            base = statistics.median(measured["LSAO high"])
+            base = statistics.median(measured["LSAO medium"])   # the default
             for name, times in measured.items():
                 med = statistics.median(times)
                 rows.append([f"{size[0]}x{size[1]}", name, f"{med:.3f}", f"{min(times):.3f}", f"{med / base:.2f}"])
@@ -109,7 +109,7 @@ def run_gpu(out: Path | None = Path("docs/gpu.md"), sizes=SIZES, frames: int = 3
              "G-buffer (linear depth and normals in; each method's every stage timed: linearize, prefilter, AO, "
              "denoise or blur, sweep and gather).", "",
              "Accuracy at these settings: docs/accuracy.md (the same methods, scored against a ray tracer).", "",
-             *markdown_table(["resolution", "method", "median ms", "min ms", "/ LSAO high"], rows), ""]
+             *markdown_table(["resolution", "method", "median ms", "min ms", "/ LSAO medium (the default)"], rows), ""]
     if kind != "gpu":
         lines += ["These are CPU times of a software renderer, not GPU figures: on a GPU, `lsao bench gpu` (1920x1080 "
                   "and 3840x2160 by default) replaces this file.", ""]

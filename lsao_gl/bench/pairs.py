@@ -12,9 +12,11 @@ from .references import RayHits
 from .tables import markdown_table
 
 FACTORS = (1, 4, 16)
-PAIRS = (("LSAO horizon (high)", dict(settings=Settings.preset("high", estimator="horizon")), "HBAO 2008", HBAOPass,
-          ((8, 8), (8, 16), (16, 16), (16, 32), (16, 64))),
-         ("LSAO high", dict(settings=Settings.preset("high")), "slice march", SliceMarchPass,
+# The sweep at the per-pixel methods' resolution (the presets sweep at half of it or less).
+FULL_RESOLUTION = Settings(resolution=1.0, dense_occluders=True, stack_capacity=16)
+PAIRS = (("LSAO horizon (full resolution)", dict(settings=FULL_RESOLUTION.replace(estimator="horizon")), "HBAO 2008",
+          HBAOPass, ((8, 8), (8, 16), (16, 16), (16, 32), (16, 64))),
+         ("LSAO full resolution", dict(settings=FULL_RESOLUTION), "slice march", SliceMarchPass,
           ((4, 16), (8, 16), (8, 32), (16, 32), (16, 64))))
 QUICK_GRID = ((4, 8), (8, 16))
 
