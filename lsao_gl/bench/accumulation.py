@@ -23,7 +23,7 @@ from .tables import machine_description
 
 COUNTS = (1, 2, 4, 8, 16, 32, 64)
 CONFIGS = (("default (K = 8, 2x2 sets)", {}), ("one set (interleave = 1, K = 8)", dict(interleave=1)),
-           ("preset ultra (K = 16, 2x2 sets)", dict(directions=16, stack_capacity=32)))
+           ("K = 16 (2x2 sets, stack 32)", dict(directions=16, stack_capacity=32)))
 RAYS = 256
 
 
