@@ -163,6 +163,21 @@ def test_round_ratios_and_dominance():
     assert dominated_by("LSAO fast", 0.01, points, rounds) == ""
 
 
+def test_per_pixel_stages_compare_round_by_round():
+    from lsao_gl.bench.flow import per_pixel_rows
+    entries = [("LSAO medium", None, {}), ("XeGTAO high", None, {}), ("HBAO+ defaults", None, {})]
+    # round 2 runs 2x slower for everything: per round gather + reconstruction is 1.2x the denoise
+    ours = [dict(downsample=4.0, gather=4.0, reconstruct=2.0, upsample=10.0),
+            dict(downsample=8.0, gather=8.0, reconstruct=4.0, upsample=20.0),
+            dict(downsample=4.0, gather=4.0, reconstruct=2.0, upsample=10.0)]
+    xe = [dict(prefilter=8.0, main=50.0, denoise=5.0), dict(prefilter=16.0, main=100.0, denoise=10.0),
+          dict(prefilter=8.0, main=50.0, denoise=5.0)]
+    times = [(0, {}, 0, [20.0, 40.0, 20.0], ours), (0, {}, 0, [63.0, 126.0, 63.0], xe), (0, {}, 0, [1.0] * 3, [{}] * 3)]
+    rows = per_pixel_rows([("yard", entries, times, None)])
+    assert rows == [["yard", "LSAO medium", "6.0", "1.20 (1.20 to 1.20)", "10.0", "2.00 (2.00 to 2.00)",
+                     "4.0", "0.50 (0.50 to 0.50)"]]
+
+
 def test_budget_comparison():
     from lsao_gl.bench.frontier import best_within, budgets_lost
     ours = [(1.0, 0.2), (2.0, 0.1), (4.0, 0.05)]

@@ -314,7 +314,8 @@ def test_bench_quick_runs(tmp_path, ctx, capsys):
     out = tmp_path / "bench.md"
     assert cli.main(["bench", "--quick", "--repeats", "1", "--out", str(out)]) == 0
     text = out.read_text()
-    for heading in ("step by step", "The frontier", "What the sweep does, counted", "Bytes per", "Memory each pass",
+    for heading in ("step by step", "The per-pixel stages", "The frontier", "What the sweep does, counted",
+                    "Bytes per", "Memory each pass",
                     "model of the frame", "Stages by resolution", "memory floor", "Radius sweep", "half sky"):
         assert heading in text
     # every method of the flow section has its row, and the steps that change nothing keep the error

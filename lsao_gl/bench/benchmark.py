@@ -278,6 +278,12 @@ def flow_sections(ctx, repeats: int, quick: bool, out, load: float, timer: str) 
         f"{flow.ERROR_SIZE[0]}x{flow.ERROR_SIZE[1]} ({flow.ERROR_RAYS} rays per pixel). `CPU time` is the "
         "process's CPU time per frame (what other work on the machine takes does not count in it).", "",
         *flow.frame_sections(measured, size),
+        "## The per-pixel stages against XeGTAO's", "",
+        "From the rounds above: each LSAO preset's gather + reconstruction (at its reduced size), its upsample "
+        "and downsample (at the output's), each against XeGTAO High's stages of the same round (the median over "
+        "the rounds of their ratio, with its quartiles): its denoise, the pass that reads a 3x3 neighbourhood per "
+        "output pixel, and its prefilter, the pass that reads the depth buffer whole.", "",
+        *flow.per_pixel_section(measured),
         "## The frontier: time against ray-traced error", "",
         "Every LSAO preset and the paper's algorithm (a reference, not a preset) beside XeGTAO's four and HBAO+ "
         "(from the tables above); a method is on the frontier when nothing faster has a lower error.", "",

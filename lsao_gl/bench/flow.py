@@ -91,10 +91,10 @@ def scenes() -> list:
 
 
 def _time(harness, frame, entries, repeats: int) -> list:
-    """(whole-frame ms, that run's stage times, process CPU ms, every round's ms) per entry, the
-    first three the median of ``repeats`` rounds that interleave every method (the round of the
-    median frame gives the stages). On this shared machine a round now and then runs up to 2x
-    faster or slower for every stage alike (the linearize stage, the same work in every method,
+    """(whole-frame ms, that run's stage times, process CPU ms, every round's ms, every round's
+    stage times) per entry, the first three the median of ``repeats`` rounds that interleave
+    every method (the round of the median frame gives the stages). On this shared machine a
+    round now and then runs up to 2x faster or slower for every stage alike (the linearize stage, the same work in every method,
     shows it): the fastest round is such a lucky one, the median is not."""
     passes = [harness.open(cls, frame, **kwargs) for _, cls, kwargs in entries]
     rounds: list = [[] for _ in passes]
@@ -111,7 +111,7 @@ def _time(harness, frame, entries, repeats: int) -> list:
     for runs in rounds:
         ms = statistics.median_low(r[0] for r in runs)       # a round's own figure: its stages go with it
         stages = next(r[1] for r in runs if r[0] == ms)
-        out.append((ms, stages, statistics.median(r[2] for r in runs), [r[0] for r in runs]))
+        out.append((ms, stages, statistics.median(r[2] for r in runs), [r[0] for r in runs], [r[1] for r in runs]))
     return out
 
 
@@ -167,9 +167,9 @@ def frame_sections(measured, size) -> list:
     for name, entries, times, maes in measured:
         labels = [e[0] for e in entries]
         old = times[labels.index(OLD)][0]
-        xe_cpu, xe_rounds = times[labels.index("XeGTAO high")][2:]
+        xe_cpu, xe_rounds = times[labels.index("XeGTAO high")][2:4]
         rows = []
-        for label, (ms, stages, cpu, rounds), mae in zip(labels, times, maes):
+        for label, (ms, stages, cpu, rounds, _), mae in zip(labels, times, maes):
             parts = ", ".join(f"{k} {v:.0f}" for k, v in stages.items() if k != "total")
             ratio, low, high = round_ratios(rounds, xe_rounds)
             rows.append([label, f"{ms:.0f}", f"{ms / old:.2f}", f"{ratio:.2f}", f"{low:.2f} to {high:.2f}",
@@ -179,6 +179,39 @@ def frame_sections(measured, size) -> list:
                                    "CPU time / XeGTAO high", f"MAE vs ray-traced ({ERROR_SIZE[0]}x{ERROR_SIZE[1]})",
                                    "stages (ms)"], rows), ""]
     return lines
+
+
+# The per-pixel stages of LSAO's presets against XeGTAO High's (issue 25's goal 1 compares the
+# first pair): LSAO's stages at the reduced size, then the full-size ones, and XeGTAO's.
+PER_PIXEL = ((("gather", "reconstruct"), ("denoise",)), (("upsample",), ("denoise",)),
+             (("downsample",), ("prefilter",)))
+
+
+def per_pixel_rows(measured) -> list:
+    """Rows (scene, preset, then per PER_PIXEL pair its ms and the median over the rounds of
+    its ratio to XeGTAO High's stages of the same round, with the quartiles)."""
+    rows = []
+    for name, entries, times, _ in measured:
+        labels = [e[0] for e in entries]
+        xe = times[labels.index("XeGTAO high")][4]
+        for label, t in zip(labels, times):
+            if not label.startswith("LSAO"):
+                continue
+            row = [name, label]
+            for ours, theirs in PER_PIXEL:
+                mine = [sum(r.get(k, 0.0) for k in ours) for r in t[4]]
+                ref = [sum(r[k] for k in theirs) for r in xe]
+                ratio, low, high = round_ratios(mine, ref)
+                row += [f"{statistics.median(mine):.1f}", f"{ratio:.2f} ({low:.2f} to {high:.2f})"]
+            rows.append(row)
+    return rows
+
+
+def per_pixel_section(measured) -> list:
+    header = ["scene", "method"]
+    for ours, theirs in PER_PIXEL:
+        header += [" + ".join(ours) + " (ms)", f"/ XeGTAO high's {' + '.join(theirs)} (per round, quartiles)"]
+    return markdown_table(header, per_pixel_rows(measured)) + [""]
 
 
 def frontier_section(measured, plot_path=None) -> list:
@@ -260,7 +293,7 @@ def work_and_bytes(ctx, size=BYTES_SIZE) -> tuple:
         gpu_length = gpu_segment_length(Settings(), size, guard, _block_limit(ctx))
         for label, settings in (("LSAO default, this device", Settings()),
                                 ("LSAO default, GPU segments", Settings(segment_length=gpu_length)),
-                                ("LSAO fast", Settings.preset("fast")),
+                                *((f"LSAO {name}", Settings.preset(name)) for name in PRESETS if name != "medium"),
                                 ("LSAO previous default (full resolution)", PREVIOUS)):
             p = harness.open(LSAOPass, frame, settings=settings)
             p.count_work = True
