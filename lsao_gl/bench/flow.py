@@ -94,8 +94,9 @@ def _time(harness, frame, entries, repeats: int) -> list:
     """(whole-frame ms, that run's stage times, process CPU ms, every round's ms, every round's
     stage times) per entry, the first three the median of ``repeats`` rounds that interleave
     every method (the round of the median frame gives the stages). On this shared machine a
-    round now and then runs up to 2x faster or slower for every stage alike (the linearize stage, the same work in every method,
-    shows it): the fastest round is such a lucky one, the median is not."""
+    round now and then runs up to 2x faster or slower for every stage alike (the linearize
+    stage, the same work in every method, shows it): the fastest round is such a lucky one,
+    the median is not."""
     passes = [harness.open(cls, frame, **kwargs) for _, cls, kwargs in entries]
     rounds: list = [[] for _ in passes]
     try:
