@@ -63,49 +63,79 @@ vec2 tap(const int i, const ivec2 c, const vec2 f, vec3 p, vec3 n, float inv_tol
     return vec2(w * vs[j], w);
 }
 
-#if UPSAMPLE_REACH != 2
-#error "SUM_TAPS lists 4 x 4 taps (UPSAMPLE_REACH 2)"
-#endif
-#define SUM_TAPS(c, f, p, n, t) (tap(0, c, f, p, n, t) + tap(1, c, f, p, n, t) + tap(2, c, f, p, n, t) \
-    + tap(3, c, f, p, n, t) + tap(4, c, f, p, n, t) + tap(5, c, f, p, n, t) + tap(6, c, f, p, n, t) \
-    + tap(7, c, f, p, n, t) + tap(8, c, f, p, n, t) + tap(9, c, f, p, n, t) + tap(10, c, f, p, n, t) \
-    + tap(11, c, f, p, n, t) + tap(12, c, f, p, n, t) + tap(13, c, f, p, n, t) + tap(14, c, f, p, n, t) \
-    + tap(15, c, f, p, n, t))
+// The block's output pixels, q = 0 .. PIXELS - 1: cell q / REDUCTION^2 of the block (row by
+// row), pixel q % REDUCTION^2 of the cell (row by row). Each pixel's state (view position, unit
+// normal, 1 / plane tolerance, running sums) is set up once; then every tap adds into every
+// pixel in turn, so that a tap's plane is loaded once for all of them and only the pixels'
+// state stays live across the taps (the stage 0.89x to 0.91x its CPU time on llvmpipe against
+// each pixel summing its 16 taps in turn: fewer live values; the same sums in the same order).
+const int CELL_PIXELS = REDUCTION * REDUCTION;
+const int PIXELS = CELL_PIXELS * BLOCK_X * BLOCK_Y;
+vec3 ps[PIXELS];
+vec3 ns[PIXELS];
+float inv_tolerances[PIXELS];
+vec2 sums[PIXELS];           // (sum of w V, sum of w)
+bool surface[PIXELS];        // an output pixel that is not sky
 
-// Output pixel k of cell c of the block (k and c literals: see tap), `first` the block's first
-// pixel: V from the cell's taps, on its surface.
-void upsample_pixel(ivec2 first, const ivec2 c, const int k) {
-    ivec2 texel = first + REDUCTION * c + ivec2(k % REDUCTION, k / REDUCTION);
-    ivec2 pixel = texel - u_guard;
-    if (any(lessThan(pixel, ivec2(0))) || any(greaterThanEqual(pixel, u_output_size))) return;
-    float z = fetch_z(texel);
-    if (is_sky(z)) {
-        imageStore(u_visibility, pixel, vec4(1.0));
-        return;
-    }
-    vec3 p = view_position_at(texel, z);
-    vec3 n = unit_normal(texel);
-    float inv_tolerance = 1.0 / (MERGE_PLANE_TOLERANCE * length(p));
-    // the pixel's centre from the cell's lower left texel, in reduced texels: within [0, 1)
-    vec2 f = (vec2(k % REDUCTION, k / REDUCTION) + 0.5) / float(REDUCTION);
-    // A pixel that no tap agrees with (the far side of a silhouette whose blocks kept the
-    // near surface, a face narrower than a block) takes the least mismatched of them: the
-    // FALLBACK term, far below any agreeing tap's weight, decides only then.
-    vec2 acc = SUM_TAPS(c, f, p, n, inv_tolerance);       // (sum of w V, sum of w)
-    // 0: every tap sky, or past the fallback's range
-    imageStore(u_visibility, pixel, vec4(acc.y > 0.0 ? acc.x / acc.y : 1.0));
+ivec2 cell_of(const int q) { return ivec2((q / CELL_PIXELS) % BLOCK_X, (q / CELL_PIXELS) / BLOCK_X); }
+ivec2 texel_of_pixel(ivec2 first, const int q) {
+    const int k = q % CELL_PIXELS;
+    return first + REDUCTION * cell_of(q) + ivec2(k % REDUCTION, k / REDUCTION);
+}
+// the pixel's centre from its cell's lower left texel, in reduced texels: within [0, 1)
+#define CENTRE(q) ((vec2((q % CELL_PIXELS) % REDUCTION, (q % CELL_PIXELS) / REDUCTION) + 0.5) / float(REDUCTION))
+
+// Whether output pixel q of the block from `cell` (its first cell) is in the output: its cell
+// in the grid (a block may reach past the grid's last cell), the pixel in the output's rectangle.
+bool in_output(ivec2 first, ivec2 cell, const int q) {
+    ivec2 pixel = texel_of_pixel(first, q) - u_guard;
+    return all(lessThan(cell + cell_of(q), u_cells)) && all(greaterThanEqual(pixel, ivec2(0)))
+        && all(lessThan(pixel, u_output_size));
 }
 
-#if REDUCTION == 2
-#define UPSAMPLE_CELL(first, c) upsample_pixel(first, c, 0); upsample_pixel(first, c, 1); \
-    upsample_pixel(first, c, 2); upsample_pixel(first, c, 3)
-#elif REDUCTION == 4
-#define UPSAMPLE_ROW(first, c, r) upsample_pixel(first, c, 4 * r); upsample_pixel(first, c, 4 * r + 1); \
-    upsample_pixel(first, c, 4 * r + 2); upsample_pixel(first, c, 4 * r + 3)
-#define UPSAMPLE_CELL(first, c) UPSAMPLE_ROW(first, c, 0); UPSAMPLE_ROW(first, c, 1); \
-    UPSAMPLE_ROW(first, c, 2); UPSAMPLE_ROW(first, c, 3)
+// Output pixel q's state.
+void set_up(ivec2 first, ivec2 cell, const int q) {
+    ivec2 texel = texel_of_pixel(first, q);
+    bool inside = in_output(first, cell, q);
+    ivec2 at = clamp(texel, ivec2(0), u_input_size - 1);
+    float z = fetch_z(at);
+    surface[q] = inside && !is_sky(z);
+    ps[q] = view_position_at(texel, z);
+    ns[q] = unit_normal(at);
+    inv_tolerances[q] = 1.0 / (MERGE_PLANE_TOLERANCE * length(ps[q]));
+    sums[q] = vec2(0.0);
+}
+
+// A pixel that no tap agrees with (the far side of a silhouette whose blocks kept the near
+// surface, a face narrower than a block) takes the least mismatched of them: the FALLBACK term,
+// far below any agreeing tap's weight, decides only then. Sky pixels, and those past the
+// fallback's range (every tap sky), get 1.
+void store_pixel(ivec2 first, ivec2 cell, const int q) {
+    if (!in_output(first, cell, q)) return;
+    vec2 acc = sums[q];
+    imageStore(u_visibility, texel_of_pixel(first, q) - u_guard, vec4(surface[q] && acc.y > 0.0 ? acc.x / acc.y : 1.0));
+}
+
+#define ADD_TAP(i, q) sums[q] += tap(i, cell_of(q), CENTRE(q), ps[q], ns[q], inv_tolerances[q])
+#if REDUCTION * REDUCTION * BLOCK_X * BLOCK_Y == 8
+#define FOR_PIXELS(M, a) M(a, 0); M(a, 1); M(a, 2); M(a, 3); M(a, 4); M(a, 5); M(a, 6); M(a, 7)
+#elif REDUCTION * REDUCTION * BLOCK_X * BLOCK_Y == 16
+#define FOR_PIXELS(M, a) M(a, 0); M(a, 1); M(a, 2); M(a, 3); M(a, 4); M(a, 5); M(a, 6); M(a, 7); \
+    M(a, 8); M(a, 9); M(a, 10); M(a, 11); M(a, 12); M(a, 13); M(a, 14); M(a, 15)
 #else
-#error "UPSAMPLE_CELL lists the pixels of a cell for REDUCTION 2 and 4"
+#error "FOR_PIXELS lists blocks of 8 or 16 output pixels (UPSAMPLE_BLOCKS)"
+#endif
+#define SET_UP(first, q) set_up(first, cell, q)
+#define STORE(first, q) store_pixel(first, cell, q)
+#if UPSAMPLE_REACH != 2
+#error "the taps below are 4 x 4 (UPSAMPLE_REACH 2)"
+#endif
+#define ADD_TAPS FOR_PIXELS(ADD_TAP, 0); FOR_PIXELS(ADD_TAP, 1); FOR_PIXELS(ADD_TAP, 2); FOR_PIXELS(ADD_TAP, 3); \
+    FOR_PIXELS(ADD_TAP, 4); FOR_PIXELS(ADD_TAP, 5); FOR_PIXELS(ADD_TAP, 6); FOR_PIXELS(ADD_TAP, 7); \
+    FOR_PIXELS(ADD_TAP, 8); FOR_PIXELS(ADD_TAP, 9); FOR_PIXELS(ADD_TAP, 10); FOR_PIXELS(ADD_TAP, 11); \
+    FOR_PIXELS(ADD_TAP, 12); FOR_PIXELS(ADD_TAP, 13); FOR_PIXELS(ADD_TAP, 14); FOR_PIXELS(ADD_TAP, 15)
+#if BLOCK_X > 2 || BLOCK_Y > 2
+#error "blocks of 1 or 2 cells per axis"
 #endif
 
 void main() {
@@ -127,18 +157,7 @@ void main() {
     }
     // the cells' pixels: input texels t with floor((t + 1/2) / REDUCTION - 1/2) = base + c
     ivec2 first = base * REDUCTION + REDUCTION / 2;
-    UPSAMPLE_CELL(first, ivec2(0, 0));
-    bvec2 more = lessThan(cell + 1, u_cells);      // a block past the grid's last cell
-#if BLOCK_X == 2
-    if (more.x) { UPSAMPLE_CELL(first, ivec2(1, 0)); }
-#endif
-#if BLOCK_Y == 2
-    if (more.y) { UPSAMPLE_CELL(first, ivec2(0, 1)); }
-#endif
-#if BLOCK_X == 2 && BLOCK_Y == 2
-    if (all(more)) { UPSAMPLE_CELL(first, ivec2(1, 1)); }
-#endif
-#if BLOCK_X > 2 || BLOCK_Y > 2
-#error "blocks of 1 or 2 cells per axis"
-#endif
+    FOR_PIXELS(SET_UP, first);
+    ADD_TAPS;
+    FOR_PIXELS(STORE, first);
 }
