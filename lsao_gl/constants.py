@@ -60,10 +60,11 @@ RECONSTRUCT_BLOCKS = {2: (2, 2), 4: (2, 1)}
 # grid's period, and a pixel beside a silhouette finds taps of its own surface.
 UPSAMPLE_REACH = 2
 # Cells of the reduced grid (x, y) that one upsample invocation takes, per reduction: their taps
-# are loaded once. 2 x 1 cells at half resolution load 20 taps for 8 pixels instead of 32 (the
-# stage 0.76x to 0.81x its CPU time; 2 x 2 cells, 25 for 16, gained no more); at a quarter
-# resolution a cell already holds 16 pixels and 2 x 1 measured no faster.
-UPSAMPLE_BLOCKS = {2: (2, 1), 4: (1, 1)}
+# are loaded once. At half resolution 2 x 2 cells load 25 taps for 16 pixels (2 x 1: 20 for 8,
+# one cell: 16 for 4); with the taps adding into every pixel in turn the stage takes 0.92x its
+# CPU time with 2 x 1 (2 x 1 took 0.76x to 0.81x one cell's summing each pixel's taps in turn);
+# at a quarter resolution a cell already holds 16 pixels.
+UPSAMPLE_BLOCKS = {2: (2, 2), 4: (1, 1)}
 # A tap's weight where no tap agrees with the pixel's surface: far below any agreeing weight.
 UPSAMPLE_FALLBACK = 1.0e-6
 # A reduced texel whose centre's ray meets its chosen texel's tangent plane outside the depths of

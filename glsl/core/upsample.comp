@@ -12,8 +12,8 @@
 // One invocation per block of BLOCK_X x BLOCK_Y cells of the reduced grid (a cell lies between
 // four reduced texel centres; its REDUCTION x REDUCTION output pixels have the same 4 x 4 taps):
 // the block's (3 + BLOCK_X) x (3 + BLOCK_Y) taps are loaded (a plane of core/planes.glsl and a
-// V: 12 bytes) and decoded once for all its pixels: 2 x 1 cells load 20 taps for 8 pixels at
-// half resolution where one cell per invocation loaded 32.
+// V: 12 bytes) and decoded once for all its pixels: 2 x 2 cells load 25 taps for 16 pixels at
+// half resolution where one cell per invocation loaded 64.
 //
 // NORMALS    0 none, 1 the app's normal texture, 2 the buffer of normals from depth
 #version 430
