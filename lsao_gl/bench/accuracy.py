@@ -172,10 +172,11 @@ def format_report(data: AccuracyData, out: Path) -> str:
               "documents no target quantity (its 2x scale and power are artistic defaults), so it has none here.", "",
               *tables.own_target(scenes), ""]
     lines += ["## What the sweep itself buys: same-estimator pairs", "",
-              "Inverse-square falloff, radius R, 4 R and 16 R of each scene's R. LSAO horizon (the high preset with the "
-              "horizon estimator) against HBAO 2008 (the same sin h - sin t estimator, per-step falloff); LSAO's default "
-              "(the high preset: cosine, stack) "
-              "against the slice march (the same cosine measure, the falloff at each step). Per-pixel methods march "
+              "Inverse-square falloff, radius R, 4 R and 16 R of each scene's R; LSAO at the per-pixel methods' "
+              "resolution (full resolution, K = 8, a stack of 16, dense occluders: lsao_gl.bench.pairs.FULL_RESOLUTION). "
+              "LSAO horizon (with the horizon estimator) against HBAO 2008 (the same sin h - sin t estimator, per-step "
+              "falloff); LSAO full resolution (cosine, stack) against the slice march (the same cosine measure, the "
+              "falloff at each step). Per-pixel methods march "
               "4 x the radius on its grid of directions x steps; the time they need for LSAO's screen-space error is "
               "interpolated on their frontier. Errors: MAE against the screen-space reference at that radius (the "
               "quantity both estimate) and the ray-traced truth.", "", *pairs_table(data.pairs), ""]

@@ -27,8 +27,9 @@ class Method:
         kw = dict(settings)
         if kw.pop("algorithm", None) == "paper":      # a reference configuration, not a preset
             kw["settings"] = Settings(**PAPER_ALGORITHM)
-        elif "preset" in kw:
-            kw["settings"] = Settings.preset(kw.pop("preset"))
+        elif "preset" in kw:    # and its overrides
+            name = kw.pop("preset")
+            kw["settings"] = Settings.preset(name, **{k: kw.pop(k) for k in list(kw) if k in Settings.__dataclass_fields__})
         if self.per_falloff:
             kw["falloff"] = falloff
         return kw
@@ -39,7 +40,8 @@ def label(settings: dict) -> str:
     if settings.get("algorithm") == "paper":
         return "K=16"
     if "preset" in settings:
-        return settings["preset"]
+        rest = {k: v for k, v in settings.items() if k != "preset"}
+        return " ".join([settings["preset"], *(f"{k}={v:g}" for k, v in rest.items())])
     if "radius_scale" in settings:
         rest = label({k: v for k, v in settings.items() if k != "radius_scale"})
         return f"{rest} r={settings['radius_scale']:g}R"
@@ -55,8 +57,11 @@ def label(settings: dict) -> str:
     return text or "defaults"
 
 
+# The presets sweep at half resolution or less; full resolution is what lowers the error at this
+# report's small size (docs/measurements.md): `high` at full resolution is the family's last point.
 LSAO = Method("LSAO", LSAOPass, (dict(directions=4, line_spacing=2.0, sample_spacing=2), dict(preset="fast"),
-                                 dict(preset="low"), dict(preset="medium"), dict(preset="high"), dict(preset="ultra")),
+                                 dict(preset="low"), dict(preset="medium"), dict(preset="high"), dict(preset="ultra"),
+                                 dict(preset="high", resolution=1.0)),
               True, "tab:red")
 LSAO_PAPER = Method("LSAO paper", LSAOPass, (dict(algorithm="paper"),), True, "tab:orange")
 # the horizon estimator at the default's other settings, and the default's direction counts
@@ -83,7 +88,7 @@ METHODS = (LSAO, LSAO_PAPER, LSAO_HORIZON, XEGTAO, XEGTAO_RADIUS, HBAO_PLUS, HBA
 
 DESCRIPTIONS = {
     "LSAO": "LSAO's default mode (cosine estimator, polyline stack, 2x2 interleaved direction sets) at its presets, "
-            "and K=4 at line/sample spacing 2",
+            "K=4 at line/sample spacing 2, and preset high at full resolution",
     "LSAO paper": "the paper's algorithm (depth only, fixed tangent, largest occluder), K=16",
     "LSAO horizon": "LSAO's horizon estimator (sin h - sin t, as HBAO) with the polyline stack",
     "XeGTAO": "XeGTAO 1.30 as shipped: presets low 1x2, medium 2x2, high 3x3 (its default), ultra 9x3 "
