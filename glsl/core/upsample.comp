@@ -67,8 +67,9 @@ vec2 tap(const int i, const ivec2 c, const vec2 f, vec3 p, vec3 n, float inv_tol
 // row), pixel q % REDUCTION^2 of the cell (row by row). Each pixel's state (view position, unit
 // normal, 1 / plane tolerance, running sums) is set up once; then every tap adds into every
 // pixel in turn, so that a tap's plane is loaded once for all of them and only the pixels'
-// state stays live across the taps (the stage 0.89x to 0.91x its CPU time on llvmpipe against
-// each pixel summing its 16 taps in turn: fewer live values; the same sums in the same order).
+// state stays live across the taps (the stage 0.93x its CPU time on llvmpipe at half resolution
+// and 0.81x to 0.84x at a quarter against each pixel summing its 16 taps in turn: fewer live
+// values; the same sums in the same order, within 8e-7 as the compiler contracts them).
 const int CELL_PIXELS = REDUCTION * REDUCTION;
 const int PIXELS = CELL_PIXELS * BLOCK_X * BLOCK_Y;
 vec3 ps[PIXELS];

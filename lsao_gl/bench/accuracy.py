@@ -173,7 +173,8 @@ def format_report(data: AccuracyData, out: Path) -> str:
               *tables.own_target(scenes), ""]
     lines += ["## What the sweep itself buys: same-estimator pairs", "",
               "Inverse-square falloff, radius R, 4 R and 16 R of each scene's R; LSAO at the per-pixel methods' "
-              "resolution (full resolution, K = 8, a stack of 16, dense occluders: lsao_gl.bench.pairs.FULL_RESOLUTION). "
+              "resolution (full resolution, K = 8, a stack of 16, dense occluders: "
+              "lsao_gl.bench.pairs.FULL_RESOLUTION). "
               "LSAO horizon (with the horizon estimator) against HBAO 2008 (the same sin h - sin t estimator, per-step "
               "falloff); LSAO full resolution (cosine, stack) against the slice march (the same cosine measure, the "
               "falloff at each step). Per-pixel methods march "

@@ -112,7 +112,8 @@ def _time(harness, frame, entries, repeats: int) -> list:
     for runs in rounds:
         ms = statistics.median_low(r[0] for r in runs)       # a round's own figure: its stages go with it
         stages = next(r[1] for r in runs if r[0] == ms)
-        out.append((ms, stages, statistics.median(r[2] for r in runs), [r[0] for r in runs], [r[1] for r in runs]))
+        out.append((ms, stages, statistics.median(r[2] for r in runs), [r[0] for r in runs],
+                    [r[1] for r in runs]))
     return out
 
 

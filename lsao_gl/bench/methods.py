@@ -29,7 +29,8 @@ class Method:
             kw["settings"] = Settings(**PAPER_ALGORITHM)
         elif "preset" in kw:    # and its overrides
             name = kw.pop("preset")
-            kw["settings"] = Settings.preset(name, **{k: kw.pop(k) for k in list(kw) if k in Settings.__dataclass_fields__})
+            overrides = {k: kw.pop(k) for k in list(kw) if k in Settings.__dataclass_fields__}
+            kw["settings"] = Settings.preset(name, **overrides)
         if self.per_falloff:
             kw["falloff"] = falloff
         return kw
