@@ -152,8 +152,8 @@ class Settings:
         if isinstance(self.resolution, bool) or self.resolution not in RESOLUTIONS:
             raise ValueError(f"resolution must be one of {RESOLUTIONS}, got {self.resolution!r}")
         if self.computes_bent_normals and self.resolution != 1.0:
-            raise ValueError("bent_normals and specular_occlusion need resolution=1.0 (the upsample carries V only; "
-                             f"Settings.preset(name, resolution=1.0, ...)), got resolution={self.resolution}")
+            raise ValueError("bent_normals and specular_occlusion need resolution=1.0 (the upsample carries V "
+                             f"only), got resolution={self.resolution}")
         if self.computes_bent_normals and self.estimator != "cosine":
             raise ValueError("bent_normals and specular_occlusion need estimator='cosine' (the cosine-weighted "
                              f"slice integral), got {self.estimator!r}")
