@@ -209,7 +209,7 @@ class Settings:
 # scenes) and checked on docs/accuracy.md's scenes, within the floors of docs/spokes.md (every
 # preset) and docs/stability.md (the default); the measurements are in docs/measurements.md.
 # Every preset sweeps at half resolution or less: at 1280x720 full resolution measured no lower
-# error than half resolution with a stack of 16 ("high"), for 2.6x to 3.9x its time; it halves
+# error than half resolution with a stack of 16 ("high"), for 2.2x to 3.2x its time; it halves
 # the error only at small outputs (320x180), where resolution=1.0 is worth its cost
 # ("Resolution against output size").
 # "medium" (the Settings defaults) is K = 8 in 2x2 sets, a stack of 8, receivers only; K = 6

@@ -19,8 +19,8 @@ SMALL = ["--size", "64x40", "--quiet"]
 def test_render_demo_png_and_exr(tmp_path, ctx):
     png, exr = tmp_path / "lit.png", tmp_path / "lit.exr"
     # full resolution: at 64x40 the presets' half (32x20) leaves the courtyard's AO faint
-    assert cli.main(["render", "--demo", *SMALL, "--preset", "high", "--resolution", "1", "--out", str(png), "--out", str(exr),
-                     "--extra-channels"]) == 0
+    assert cli.main(["render", "--demo", *SMALL, "--preset", "high", "--resolution", "1", "--out", str(png),
+                     "--out", str(exr), "--extra-channels"]) == 0
     image = np.asarray(Image.open(png))
     assert image.shape == (40, 64, 3) and image.dtype == np.uint8 and image.std() > 5
     channels = load_exr(exr)

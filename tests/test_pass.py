@@ -1,5 +1,4 @@
 """Sky, non-finite input, sizes, settings ranges, determinism, input kinds, lifetimes."""
-import dataclasses
 
 import moderngl
 import numpy as np
@@ -213,17 +212,19 @@ def test_presets_run_and_are_ordered_by_work(ctx):
     # measured prices are in docs/benchmark.md and docs/accuracy.md, not asserted here.
     frame = analytic.demo_scene().render(analytic.default_camera((128, 96)), (128, 96))
     depth = ctx.texture((128, 96), 1, frame.depth.tobytes(), dtype="f4")
-    work = {}
-    for name in ("fast", "low", "medium", "high", "ultra"):
-        with lsao_gl.LSAOPass(ctx, (128, 96), settings=lsao_gl.Settings.preset(name)) as ao:
-            ao.count_work = True
-            ao.run(depth, frame.projection, linear_depth=False)
-            v = ao.read()
-            counts = ao.work_counts()["sweep"]
-        assert np.isfinite(v).all() and v.min() < 0.95
-        work[name] = (counts["samples"], counts["vertices_walked"])
-    depth.release()
     order = ("fast", "low", "medium", "high", "ultra")
+    work = {}
+    try:
+        for name in order:
+            with lsao_gl.LSAOPass(ctx, (128, 96), settings=lsao_gl.Settings.preset(name)) as ao:
+                ao.count_work = True
+                ao.run(depth, frame.projection, linear_depth=False)
+                v = ao.read()
+                counts = ao.work_counts()["sweep"]
+            assert np.isfinite(v).all() and v.min() < 0.95
+            work[name] = (counts["samples"], counts["vertices_walked"])
+    finally:
+        depth.release()
     for lower, higher in zip(order, order[1:]):
         assert all(a <= b for a, b in zip(work[lower], work[higher])) and work[lower] != work[higher], work
     assert lsao_gl.Settings.preset("medium") == lsao_gl.Settings()

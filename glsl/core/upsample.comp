@@ -76,7 +76,8 @@ vec3 ps[PIXELS];
 vec3 ns[PIXELS];
 float inv_tolerances[PIXELS];
 vec2 sums[PIXELS];           // (sum of w V, sum of w)
-bool surface[PIXELS];        // an output pixel that is not sky
+bool inside[PIXELS];         // in the output
+bool surface[PIXELS];        // in the output and not sky
 
 ivec2 cell_of(const int q) { return ivec2((q / CELL_PIXELS) % BLOCK_X, (q / CELL_PIXELS) / BLOCK_X); }
 ivec2 texel_of_pixel(ivec2 first, const int q) {
@@ -97,10 +98,10 @@ bool in_output(ivec2 first, ivec2 cell, const int q) {
 // Output pixel q's state.
 void set_up(ivec2 first, ivec2 cell, const int q) {
     ivec2 texel = texel_of_pixel(first, q);
-    bool inside = in_output(first, cell, q);
+    inside[q] = in_output(first, cell, q);
     ivec2 at = clamp(texel, ivec2(0), u_input_size - 1);
     float z = fetch_z(at);
-    surface[q] = inside && !is_sky(z);
+    surface[q] = inside[q] && !is_sky(z);
     ps[q] = view_position_at(texel, z);
     ns[q] = unit_normal(at);
     inv_tolerances[q] = 1.0 / (MERGE_PLANE_TOLERANCE * length(ps[q]));
@@ -111,8 +112,8 @@ void set_up(ivec2 first, ivec2 cell, const int q) {
 // surface, a face narrower than a block) takes the least mismatched of them: the FALLBACK term,
 // far below any agreeing tap's weight, decides only then. Sky pixels, and those past the
 // fallback's range (every tap sky), get 1.
-void store_pixel(ivec2 first, ivec2 cell, const int q) {
-    if (!in_output(first, cell, q)) return;
+void store_pixel(ivec2 first, const int q) {
+    if (!inside[q]) return;
     vec2 acc = sums[q];
     imageStore(u_visibility, texel_of_pixel(first, q) - u_guard, vec4(surface[q] && acc.y > 0.0 ? acc.x / acc.y : 1.0));
 }
@@ -127,7 +128,7 @@ void store_pixel(ivec2 first, ivec2 cell, const int q) {
 #error "FOR_PIXELS lists blocks of 8 or 16 output pixels (UPSAMPLE_BLOCKS)"
 #endif
 #define SET_UP(first, q) set_up(first, cell, q)
-#define STORE(first, q) store_pixel(first, cell, q)
+#define STORE(first, q) store_pixel(first, q)
 #if UPSAMPLE_REACH != 2
 #error "the taps below are 4 x 4 (UPSAMPLE_REACH 2)"
 #endif
