@@ -21,9 +21,11 @@ RADIUS_FRACTION = 0.06
 # ---- sweep ---------------------------------------------------------------------------------
 # The paper's fixed tangent of the depth-only estimator (sine of the tangent's elevation).
 FIXED_TANGENT = -0.85
-# A step whose direction differs from its piece's by less than this sine (~6 degrees) extends
-# the piece: exact for planes; a curved surface becomes chords of ~12 degrees of turn.
-STRAIGHT_SINE = 0.1
+# A step whose direction differs from its piece's by less than this sine (~11.5 degrees) extends
+# the piece: exact for planes; a curved surface becomes chords of ~23 degrees of turn (a sagitta
+# of 2 % of the radius). Against 0.1 (~6 degrees) the default's grazing streaks fall from 0.0023
+# to 0.0019 and its error moves by at most 1e-4 (320x180): a stack holds twice the arc.
+STRAIGHT_SINE = 0.2
 # With a thickness prior, a step deeper than the slab still continues the surface when it is at
 # most this many times what the new sample's own slope to the view ray explains.
 GRAZING_SLOPE = 3.0

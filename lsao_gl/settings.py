@@ -36,7 +36,7 @@ class Settings:
         warm up the occluder stacks but receive nothing.
     stack_capacity: polyline vertices kept per line in ``"stack"`` mode, occluders in
         ``"largest"`` mode (a ring: on overflow the oldest is dropped). 2..64. A straight run
-        of surface is one vertex, so planes cost one entry; curved surfaces one per ~12
+        of surface is one vertex, so planes cost one entry; curved surfaces one per ~23
         degrees of turn (the sweep's STRAIGHT_SINE).
     estimator: how a slice's horizons become obscurance. ``"paper"``: depth only, the paper's
         fixed tangent (-0.85), normals ignored. ``"horizon"``: the receiver's tangent in the
@@ -106,7 +106,7 @@ class Settings:
     line_spacing: float = 1.0
     sample_spacing: int = 1
     guard_band: int = 0
-    stack_capacity: int = 8
+    stack_capacity: int = 6
     depth_tolerance: float = 0.1
     estimator: str = "cosine"
     occluders: str = "stack"

@@ -29,7 +29,8 @@ RADIUS = 0.5
 PAPER = dict(estimator="paper", occluders="largest")   # the paper's algorithm: its estimator and stack
 KNOBS = [("paper, largest (the paper)", PAPER), ("horizon, largest", dict(estimator="horizon", occluders="largest")),
          ("cosine, largest", dict(estimator="cosine", occluders="largest")),
-         ("horizon, stack 8", dict(estimator="horizon")), ("cosine, stack 8 (default)", {}),
+         (f"horizon, stack {Settings().stack_capacity}", dict(estimator="horizon")),
+         (f"cosine, stack {Settings().stack_capacity} (default)", {}),
          ("cosine, stack 16", dict(stack_capacity=16)), ("cosine, stack 32", dict(stack_capacity=32)),
          ("default, K = 8", dict(directions=8)), ("default, K = 32", dict(directions=32)),
          ("default, line spacing 2", dict(line_spacing=2.0)), ("default, sample spacing 2", dict(sample_spacing=2))]
@@ -214,7 +215,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         "",
         "Stack mode walks the line's polyline: one vertex evaluation per vertex per receiver and a two-point "
         "integral per piece that rises above the horizon. A plane is one vertex however long, a curved surface "
-        "one per ~12 degrees of turn, so capacity beyond what the scene holds costs little (stack 8 / 16 / 32 "
+        f"one per ~23 degrees of turn, so capacity beyond what the scene holds costs little (stack {Settings().stack_capacity} / 16 / 32 "
         "above); against `largest` the walk and its pieces' integrals about double the sweep (docs/accuracy.md "
         "shows what they buy).",
         "",
