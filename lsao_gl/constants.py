@@ -21,11 +21,12 @@ RADIUS_FRACTION = 0.06
 # ---- sweep ---------------------------------------------------------------------------------
 # The paper's fixed tangent of the depth-only estimator (sine of the tangent's elevation).
 FIXED_TANGENT = -0.85
-# A step whose direction differs from its piece's by less than this sine (~11.5 degrees) extends
-# the piece: exact for planes; a curved surface becomes chords of ~23 degrees of turn (a sagitta
-# of 2 % of the radius). Against 0.1 (~6 degrees) the default's grazing streaks fall from 0.0023
-# to 0.0019 and its error moves by at most 1e-4 (320x180): a stack holds twice the arc.
-STRAIGHT_SINE = 0.2
+# A step whose direction differs from its piece's by less than this sine (~17.5 degrees) extends
+# the piece: exact for planes; a curved surface becomes chords of ~35 degrees of turn (a sagitta
+# of 5 % of the radius), so a stack of 6 holds the arc that 18 held with 0.1 (~6 degrees): the
+# grazing streaks of the stack of 6 and the block merge 0.0022 (0.0028 with 0.2); the error at
+# 320x180 within 2e-4 at half resolution, 7 % more on the Cornell box at full resolution.
+STRAIGHT_SINE = 0.3
 # With a thickness prior, a step deeper than the slab still continues the surface when it is at
 # most this many times what the new sample's own slope to the view ray explains.
 GRAZING_SLOPE = 3.0
@@ -50,6 +51,11 @@ MERGE_ALONE = 0.5
 # The reconstruction's weights per axis (offsets -reach..reach) by interleave n: a tent one block
 # wide, which gives each of the n x n sets the same total weight wherever it is centred.
 MERGE_KERNELS = {2: (0.5, 1.0, 0.5), 4: (0.5, 1.0, 1.0, 1.0, 0.5)}
+# Settings.block_merge: the weight of each other pixel of a pixel's 2 x 2 block (the centre 1),
+# times the same surface agreement. The upsample's tent evens the sets out whatever it is; 0.1
+# to 0.5 measured the same streaks within 0.0001, the flicker lowest at 0.175 to 0.25 (0.00265
+# against 0.00276 with no merge and 0.00246 with the tent).
+BLOCK_MERGE_WEIGHT = 0.25
 # Pixels (x, y) that one reconstruction invocation merges, by interleave n: the window their
 # kernels cover is loaded and decoded once, 16 texels for 4 pixels at n = 2 where one pixel
 # loaded 9 (the stage 0.56x to 0.72x its CPU time; 4 x 2 and 2 x 4 gained no more), 30 for 2 at
@@ -116,7 +122,7 @@ def glsl_defines() -> dict:
     defines = {name: _literal(globals()[name]) for name in
                ("SKY_Z", "SKY_LIMIT", "FIXED_TANGENT", "STRAIGHT_SINE", "GRAZING_SLOPE", "GAUSS_NODE", "FIX_ONE",
                 "PLANE_CONTINUITY", "MERGE_PLANE_TOLERANCE", "MERGE_NORMAL_LO", "MERGE_NORMAL_HI",
-                "MERGE_ALONE", "UPSAMPLE_REACH", "UPSAMPLE_FALLBACK", "EDGE_MARGIN")}
+                "MERGE_ALONE", "BLOCK_MERGE_WEIGHT", "UPSAMPLE_REACH", "UPSAMPLE_FALLBACK", "EDGE_MARGIN")}
     for prefix, table in (("BINDING_", STORAGE_BINDINGS), ("UNIT_", TEXTURE_UNITS), ("IMAGE_", IMAGE_UNITS),
                           ("BLOCK_", UNIFORM_BLOCKS)):
         defines.update({prefix + name: str(value) for name, value in table.items()})

@@ -46,6 +46,7 @@ GPU_ROLES = {
     "specular_occlusion": ("layout", "variant"),
     "strength": ("block",),                  # applied by the last stage, which runs when != 1
     "resolution": ("layout",),               # a pass of the reduced size and the stages around it
+    "block_merge": ("layout", "variant"),    # no reconstruction stage (nor its input) at a reduced size
 }
 
 # Where the receiver normals come from (the sweep's NORMALS switch).
@@ -97,12 +98,13 @@ def record_margin(settings: Settings) -> int:
     return settings.interleave * (math.ceil(settings.line_spacing) + settings.sample_spacing + 1) + 1
 
 
-def record_bands(height: int, row_bytes: int, margin: int, limit: int) -> list:
+def record_bands(height: int, row_bytes: int, margin: int, limit: int, step: int = 1) -> list:
     """The frame's rows in bands whose records fit one storage block of ``limit`` bytes
-    (GL_MAX_SHADER_STORAGE_BLOCK_SIZE); one band when the whole frame's fit."""
+    (GL_MAX_SHADER_STORAGE_BLOCK_SIZE); one band when the whole frame's fit. Each band but the
+    last holds a multiple of ``step`` rows (the gather's blocks never straddle two)."""
     if height * row_bytes <= limit:
         return [RecordBand(0, height, 0, height)]
-    rows = limit // row_bytes - 2 * margin
+    rows = (limit // row_bytes - 2 * margin) // step * step
     if rows < 1:
         raise ValueError(f"the records of {2 * margin + 1} output rows ({(2 * margin + 1) * row_bytes} bytes) exceed "
                          f"this context's GL_MAX_SHADER_STORAGE_BLOCK_SIZE ({limit}): use a narrower frame, fewer "
@@ -186,8 +188,12 @@ class LSAOPass(ComputePass):
     """
 
     def __init__(self, ctx: moderngl.Context, size, *, settings: Settings | None = None,
-                 shaders: ShaderLibrary | None = None, **overrides) -> None:
+                 shaders: ShaderLibrary | None = None, upsampled: bool = False, **overrides) -> None:
         self.settings = make_settings(settings, **overrides)
+        self.upsampled = bool(upsampled)
+        """Whether an upsample whose tent evens out the direction sets follows this pass (the pass
+        of a reduced resolution, :mod:`lsao_gl.reduced`): with ``block_merge`` its gather then
+        merges each 2 x 2 block (:attr:`merges_in_blocks`)."""
         self.count_work = False
         """Benchmark aid: when True, each run counts the sweep's work (:meth:`work_counts`), at
         the cost of a slower sweep variant."""
@@ -196,6 +202,18 @@ class LSAOPass(ComputePass):
     @property
     def radius(self) -> float:
         return self.settings.radius
+
+    @property
+    def merges_in_blocks(self) -> bool:
+        """Whether the gather merges each pixel's 2 x 2 block (Settings.block_merge) in place of
+        the reconstruction stage: only before an upsample's tent, and with 2 x 2 sets."""
+        s = self.settings
+        return self.upsampled and s.block_merge and s.interleave == 2
+
+    @property
+    def reconstructs(self) -> bool:
+        """Whether the reconstruction stage merges the interleaved sets (glsl/core/reconstruct.comp)."""
+        return self.settings.interleave > 1 and not self.merges_in_blocks
 
     @property
     def depth_tolerance(self) -> float:
@@ -222,19 +240,19 @@ class LSAOPass(ComputePass):
             # the same class (and so the same stage variants) at the reduced size, shaders shared
             self.reduced = ReducedResolution(
                 self, s.reduction, lambda size, guard: type(self)(self.ctx, size, settings=reduced_settings(s, guard),
-                                                                  shaders=self.shaders),
+                                                                  shaders=self.shaders, upsampled=True),
                 normals=s.estimator != "paper")
             self._objects.append(self.reduced)
             return
         w, h = self.size
         width = record_bytes(s)
         self.record_bands = record_bands(h, width * s.orientation_count * w, record_margin(s),
-                                         self._storage_block_limit())
+                                         self._storage_block_limit(), 2 if self.merges_in_blocks else 1)
         """Row bands of one sweep and gather each (one unless the records exceed a storage block)."""
         self._records = self.ctx.buffer(reserve=width * s.orientation_count * w * max(b.count for b in self.record_bands))
         self._objects.append(self._records)
         self._unmerged = self._unmerged_bent = None
-        if s.interleave > 1:     # (z, V, octahedral normal) per pixel: glsl/core/gather.comp
+        if s.interleave > 1 and not self.merges_in_blocks:   # (z, V, octahedral normal) per pixel: gather.comp
             self._unmerged = self.ctx.texture(self.size, 4, dtype="f4")
             self._objects.append(self._unmerged)
             if s.computes_bent_normals:   # each pixel's own set's bent normal, merged like V
@@ -305,13 +323,14 @@ class LSAOPass(ComputePass):
         with the normals from ``source`` the merge weighs by) and, at line and sample spacing 1,
         the pixel's own records in place of the taps."""
         s = self.settings
-        merge = s.interleave > 1
+        merge = self.reconstructs
         unit_spacing = s.line_spacing == 1 and s.sample_spacing == 1
         pixel_bytes = record_bytes(s) * s.orientation_count
         # unit spacing reads a pixel's own records, in 16-byte chunks where they fill them
         chunks = pixel_bytes // 16 if unit_spacing and not s.computes_bent_normals and pixel_bytes % 16 == 0 else 0
-        return dict(shader_variant(s), RECONSTRUCT=int(merge), UNIT_SPACING=int(unit_spacing),
-                    RECORD_CHUNKS=chunks, RECORD_BYTES=record_bytes(s), NORMALS=source if merge else NO_NORMALS)
+        return dict(shader_variant(s), RECONSTRUCT=int(merge), BLOCK_MERGE=int(self.merges_in_blocks),
+                    UNIT_SPACING=int(unit_spacing), RECORD_CHUNKS=chunks, RECORD_BYTES=record_bytes(s),
+                    NORMALS=source if merge or self.merges_in_blocks else NO_NORMALS)
 
     def allocated_bytes(self) -> dict:
         sizes = super().allocated_bytes()
@@ -439,11 +458,11 @@ class LSAOPass(ComputePass):
         sweep = self.shaders.compute("core/sweep.comp", SWEEP_STATE=0, **variant)
         if source == APP_NORMALS:
             self._bind_normals(sweep, normals)
-        merge = s.interleave > 1
+        merge = self.reconstructs
         gather = self.shaders.compute("core/gather.comp", **self._gather_variant(source))
+        if (merge or self.merges_in_blocks) and source == APP_NORMALS:
+            self._bind_normals(gather, normals)
         if merge:       # the gather's outputs (the sweep binds none of these)
-            if source == APP_NORMALS:
-                self._bind_normals(gather, normals)
             self._unmerged.bind_to_image(IMAGE_UNITS["AUX"], read=False, write=True)
             if self._unmerged_bent is not None:
                 self._unmerged_bent.bind_to_storage_buffer(STORAGE_BINDINGS["BENT_NORMALS"])
@@ -457,7 +476,8 @@ class LSAOPass(ComputePass):
                 self._lines_block.write(self._lines_bytes(s, band))
             self._stage("sweep", sweep, ((self.segments.count + 63) // 64,))
             self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
-            self._stage("gather", gather, self._pixel_groups())
+            self._stage("gather", gather, grid_groups(blocks_over(self.size, (2, 2))) if self.merges_in_blocks
+                        else self._pixel_groups())
             if banded:      # the next band's sweep overwrites the records this gather reads
                 self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         if banded:

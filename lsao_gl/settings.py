@@ -36,7 +36,7 @@ class Settings:
         warm up the occluder stacks but receive nothing.
     stack_capacity: polyline vertices kept per line in ``"stack"`` mode, occluders in
         ``"largest"`` mode (a ring: on overflow the oldest is dropped). 2..64. A straight run
-        of surface is one vertex, so planes cost one entry; curved surfaces one per ~23
+        of surface is one vertex, so planes cost one entry; curved surfaces one per ~35
         degrees of turn (the sweep's STRAIGHT_SINE).
     estimator: how a slice's horizons become obscurance. ``"paper"``: depth only, the paper's
         fixed tangent (-0.85), normals ignored. ``"horizon"``: the receiver's tangent in the
@@ -98,6 +98,13 @@ class Settings:
         farthest within the depth tolerance), and an edge-aware upsample brings V back to the
         output size (lsao_gl.reduced). The guard band stays in output texels. Bent normals and
         specular occlusion need 1.
+    block_merge: at a reduced resolution with 2 x 2 sets (the default), merge each pixel's
+        direction set only with those of its own 2 x 2 block, at BLOCK_MERGE_WEIGHT each, in the
+        gather (True, the default), instead of the reconstruction stage's tent over the 3 x 3
+        neighbourhood (False). The upsample's tent already gives each set the same weight, so
+        the merge there only smooths; the lighter one errs less and saves a stage, but K = 6
+        streaks past the floor with it ("low" keeps the tent). Unused at full resolution (only
+        the tent evens the sets out there) and at ``interleave`` 1 or 4.
     """
 
     directions: int = 8
@@ -120,6 +127,7 @@ class Settings:
     specular_occlusion: bool = False
     strength: float = 1.0
     resolution: float = 0.5
+    block_merge: bool = True
 
     def __post_init__(self) -> None:
         _check_int("directions", self.directions, 2, MAX_DIRECTIONS)
@@ -146,7 +154,7 @@ class Settings:
             raise ValueError(f"thickness_mode must be one of {THICKNESS_MODES}, got {self.thickness_mode!r}")
         if self.has_thickness and self.occluders != "stack":
             raise ValueError("thickness needs occluders='stack' (the largest mode keeps no polyline to break)")
-        for name in ("dense_occluders", "bent_normals", "multi_bounce", "specular_occlusion"):
+        for name in ("dense_occluders", "bent_normals", "multi_bounce", "specular_occlusion", "block_merge"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if isinstance(self.resolution, bool) or self.resolution not in RESOLUTIONS:
@@ -223,8 +231,8 @@ class Settings:
 # "ultra" adds K = 12: streaks 0.0015, stability 0.0023; K = 16 errs the same and takes its
 # gather + reconstruction past 1.5x XeGTAO's denoise on the spheres.
 PRESETS = {
-    "fast": dict(resolution=0.25),
-    "low": dict(directions=6, stack_capacity=10),
+    "fast": dict(resolution=0.25, block_merge=False),
+    "low": dict(directions=6, stack_capacity=10, block_merge=False),
     "medium": dict(),
     "high": dict(stack_capacity=16),
     "ultra": dict(directions=12, stack_capacity=16),

@@ -108,7 +108,7 @@ def sphere_setup(size=(128, 128)):
 
 @pytest.mark.parametrize("estimator", ["paper", "horizon", "cosine"])
 def test_stack_error_falls_as_capacity_grows(ctx, estimator):
-    # A curved surface needs one polyline vertex per ~23 degrees: there capacity matters.
+    # A curved surface needs one polyline vertex per ~35 degrees: there capacity matters.
     # Scored against the screen-space ray march (the same height field, no line sweep).
     from lsao_gl.bench.baselines import RayMarchReference
     from test_accuracy import run

@@ -180,3 +180,56 @@ def test_zero_normals_match_reference(ctx, demo_frame):
     assert np.isfinite(gpu).all() and np.isfinite(ref).all()
     diff = np.abs(gpu - ref)
     assert np.mean(diff > 1e-4) < 0.002 and diff.max() < 1e-3, diff.max()
+
+
+@pytest.mark.parametrize("size,source", [((64, 48), "app"), ((61, 37), "depth"), ((45, 26), "none")])
+def test_block_merge_matches_reference(ctx, size, source):
+    """The gather's 2 x 2 block merge (a pass followed by an upsample, Settings.block_merge):
+    with the app's normals, normals from depth and none (the paper's estimator, depth only), at
+    sizes whose last blocks are partial."""
+    from lsao_gl.lsao_pass import LSAOPass
+    frame = analytic.demo_scene().render(analytic.default_camera(size), size)
+    estimator = "paper" if source == "none" else "cosine"
+    s = lsao_gl.Settings(resolution=1.0, estimator=estimator)
+    depth = ctx.texture(size, 1, frame.depth.tobytes(), dtype="f4")
+    normals = ctx.texture(size, 3, frame.normals.astype(np.float32).tobytes(), dtype="f4") if source == "app" else None
+    try:
+        with LSAOPass(ctx, size, settings=s, upsampled=True) as p:
+            assert p.merges_in_blocks and not p.reconstructs
+            p.run(depth, frame.projection, normals, linear_depth=False)
+            gpu = p.read()
+            assert "reconstruct" not in p.dispatches
+    finally:
+        depth.release()
+        if normals is not None:
+            normals.release()
+    view_z = numpy_twin.linearize(frame.depth, frame.projection)
+    ref = numpy_twin.reference_obscurance(view_z, frame.projection, s, normals=frame.normals if source == "app" else None,
+                                          upsampled=True)
+    merged_with_the_tent = numpy_twin.reference_obscurance(view_z, frame.projection, s,
+                                                           normals=frame.normals if source == "app" else None)
+    diff = np.abs(gpu - ref)
+    assert np.mean(diff > 1e-4) < 0.002 and diff.max() < 1e-3, diff.max()
+    assert np.abs(ref - merged_with_the_tent).max() > 1e-2     # a merge of its own
+    assert ref.min() < 0.9
+
+
+def test_block_merge_only_before_an_upsample(ctx):
+    """Full resolution (no upsample evens the sets out), block_merge=False and 4 x 4 sets keep the
+    reconstruction stage; a reduced resolution's inner pass merges in blocks."""
+    from lsao_gl.lsao_pass import LSAOPass
+    with LSAOPass(ctx, (32, 24), resolution=1.0) as p:
+        assert not p.merges_in_blocks and p.reconstructs
+    with LSAOPass(ctx, (32, 24), resolution=0.5) as p:
+        assert p.reduced.inner.merges_in_blocks and p.reduced.inner._unmerged is None
+    for extra in (dict(block_merge=False), dict(interleave=4)):
+        with LSAOPass(ctx, (32, 24), resolution=0.5, **extra) as p:
+            assert not p.reduced.inner.merges_in_blocks and p.reduced.inner.reconstructs
+
+
+def test_record_bands_hold_whole_blocks():
+    from lsao_gl.lsao_pass import record_bands
+    bands = record_bands(101, 1000, 3, 1000 * 17, step=2)
+    assert len(bands) > 1
+    assert all(b.start % 2 == 0 for b in bands)
+    assert [b.start for b in bands[1:]] == [b.end for b in bands[:-1]] and bands[-1].end == 101

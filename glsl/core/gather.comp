@@ -2,9 +2,14 @@
 // the (occlusion, measure) records of the two nearest lines at the two nearest sample columns
 // of its sub-image, weighted by distance and depth agreement. AO out: V = 1 - sum of occlusion / sum of measure over the orientations
 // (the measure is 1 for the paper and horizon estimators: V = 1 - mean obscurance).
+// BLOCK_MERGE 1 (Settings.block_merge, before an upsample): one invocation per 2 x 2 block of
+// pixels, each pixel's V merged with the other sets of its block (no reconstruction stage).
 #version 430
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/lines.glsl"
+#ifndef BLOCK_MERGE
+#define BLOCK_MERGE 0
+#endif
 
 #if RECORD_CHUNKS
 // A pixel's records are adjacent (lines.glsl) and fill whole 16-byte chunks: read them a chunk
@@ -17,13 +22,16 @@ const int RECORD_FLOATS = RECORD_BYTES / 4;
 #else
 layout(std430, binding = BINDING_RECORDS) readonly buffer Records { Record records[]; };
 #endif
+#if RECONSTRUCT || BLOCK_MERGE
+// (outside the branches below: the library includes a file once)
+#include "core/normals.glsl"
+#endif
 #if RECONSTRUCT
 // Interleaved direction sets: reconstruct.comp merges each pixel with its neighbours' sets. It
 // weighs each neighbour by its depth and normal: stored beside its V, (z, V, normal in
 // octahedral coordinates) in one 16-byte texel, so that a neighbour costs one image load there
 // rather than a depth, a normal and a V (on llvmpipe a storage buffer load per lane costs
 // about 4x an image load). No normal (none given, a zero vector, sky): NO_OCTAHEDRAL.
-#include "core/normals.glsl"
 #include "core/octahedral.glsl"
 layout(rgba32f, binding = IMAGE_AUX) uniform writeonly image2D u_unmerged;
 vec3 own_normal = vec3(0.0);
@@ -38,6 +46,13 @@ void store_bent(ivec2 pixel, vec3 b) { unmerged_bent[pixel.y * u_output_size.x +
 #else
 layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
 void store(ivec2 pixel, float v) { imageStore(u_visibility, pixel, vec4(v)); }
+#if BLOCK_MERGE
+// Settings.block_merge: each pixel's set merged with its 2 x 2 block's, weighed as the
+// reconstruction weighs a neighbour (its tangent plane and normal), before the upsample.
+#if BENT_NORMALS
+#error "block merges carry V only (bent normals need full resolution)"
+#endif
+#endif
 #if BENT_NORMALS
 // xyz: the view-space unit bent normal (mean unoccluded direction), w: V. Sky: (0, 0, 1, 1).
 layout(rgba16f, binding = IMAGE_BENT_NORMALS) uniform writeonly image2D u_bent_normals;
@@ -45,30 +60,14 @@ void store_bent(ivec2 pixel, vec3 b, float v) { imageStore(u_bent_normals, pixel
 #endif
 #endif
 
-void main() {
-    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(pixel, u_output_size))) return;
-    if (pixel.y < u_gather_rows.x || pixel.y >= u_gather_rows.y) return;    // another band's
-    ivec2 texel = pixel + u_guard;
-    float z = fetch_z(texel);
-#if RECONSTRUCT
-    own_normal = is_sky(z) ? vec3(0.0) : unit_normal(texel);
-    own_z = z;
-#endif
-    if (is_sky(z)) {
-        store(pixel, 1.0);
-#if BENT_NORMALS && RECONSTRUCT
-        store_bent(pixel, vec3(0.0, 0.0, 1.0));
-#elif BENT_NORMALS
-        store_bent(pixel, vec3(0.0, 0.0, 1.0), 1.0);
-#endif
-        return;
-    }
+// V of the pixel on input texel `texel` (view z `z`, not sky) from its own direction set's
+// records; with bent normals also its unit bent normal.
+float own_visibility(ivec2 texel, float z, out vec3 bent) {
 #if BENT_NORMALS
     vec3 p = view_position_at(texel, z);
     vec3 e = toward_eye(p);
-    vec3 bent = vec3(0.0);
 #endif
+    bent = vec3(0.0);
     float obscurance = 0.0;
     float total_weight = 0.0;
 #if RECORD_CHUNKS
@@ -172,15 +171,97 @@ void main() {
         }
     }
 #endif
-    float v = total_weight > 0.0 ? 1.0 - obscurance / total_weight : 1.0;
-    store(pixel, clamp(v, 0.0, 1.0));
 #if BENT_NORMALS
     float bl = length(bent);
     bent = bl > 0.0 ? bent / bl : e;     // every direction hidden: toward the eye
-#if RECONSTRUCT
-    store_bent(pixel, bent);
-#else
-    store_bent(pixel, bent, clamp(v, 0.0, 1.0));
 #endif
+    return clamp(total_weight > 0.0 ? 1.0 - obscurance / total_weight : 1.0, 0.0, 1.0);
+}
+
+#if !BLOCK_MERGE
+void main() {
+    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(pixel, u_output_size))) return;
+    if (pixel.y < u_gather_rows.x || pixel.y >= u_gather_rows.y) return;    // another band's
+    ivec2 texel = pixel + u_guard;
+    float z = fetch_z(texel);
+#if RECONSTRUCT
+    own_normal = is_sky(z) ? vec3(0.0) : unit_normal(texel);
+    own_z = z;
+#endif
+    if (is_sky(z)) {
+        store(pixel, 1.0);
+#if BENT_NORMALS && RECONSTRUCT
+        store_bent(pixel, vec3(0.0, 0.0, 1.0));
+#elif BENT_NORMALS
+        store_bent(pixel, vec3(0.0, 0.0, 1.0), 1.0);
+#endif
+        return;
+    }
+    vec3 bent;
+    float v = own_visibility(texel, z, bent);
+    store(pixel, v);
+#if BENT_NORMALS && RECONSTRUCT
+    store_bent(pixel, bent);
+#elif BENT_NORMALS
+    store_bent(pixel, bent, v);
 #endif
 }
+#else
+// One invocation per 2 x 2 block of pixels (even rows and columns: its pixels hold the four
+// sets, and the record bands hold whole blocks). q = 0..3: pixel (q % 2, q / 2) of the block.
+vec3 block_positions[4];
+vec3 block_normals[4];     // unit (0: none)
+float block_values[4];
+bool block_surface[4];      // in the output and not sky
+
+// Pixel q's V merged with the block's others: each at BLOCK_MERGE_WEIGHT times the
+// reconstruction's agreement (the plane ramp, and the normal ramp where there are normals),
+// and a pixel alone on its surface (their agreeing weight under MERGE_ALONE) blends in the
+// sets of those its depth continues to, as the reconstruction does.
+float merged_visibility(const int q) {
+    vec3 p = block_positions[q], n = block_normals[q];
+    float tolerance = MERGE_PLANE_TOLERANCE * length(p);
+    vec2 merged = vec2(block_values[q], 1.0), continuous = merged;
+    float beside = 0.0;
+    for (int k = 0; k < 4; ++k) {
+        if (k == q || !block_surface[k]) continue;
+        vec3 d = block_positions[k] - p;
+#if NORMALS == 0
+        float w = BLOCK_MERGE_WEIGHT * max(0.0, 1.0 - abs(d.z) / tolerance);
+        merged += w * vec2(block_values[k], 1.0);
+#else
+        float w = BLOCK_MERGE_WEIGHT * max(0.0, 1.0 - abs(dot(d, n)) / tolerance);
+        continuous += w * vec2(block_values[k], 1.0);
+        w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(block_normals[k], n));
+        merged += w * vec2(block_values[k], 1.0);
+        beside += w;
+#endif
+    }
+    float v = merged.x / merged.y;
+#if NORMALS != 0
+    v = mix(continuous.x / continuous.y, v, clamp(beside / MERGE_ALONE, 0.0, 1.0));
+#endif
+    return v;
+}
+
+void main() {
+    ivec2 first = ivec2(gl_GlobalInvocationID.xy) * 2;
+    if (any(greaterThanEqual(first, u_output_size))) return;
+    if (first.y < u_gather_rows.x || first.y >= u_gather_rows.y) return;    // another band's
+    for (int q = 0; q < 4; ++q) {
+        ivec2 pixel = first + ivec2(q % 2, q / 2);
+        ivec2 texel = pixel + u_guard;
+        float z = all(lessThan(pixel, u_output_size)) ? fetch_z(texel) : SKY_Z;
+        block_surface[q] = !is_sky(z);
+        block_positions[q] = view_position_at(texel, z);
+        block_normals[q] = block_surface[q] ? unit_normal(texel) : vec3(0.0);
+        vec3 bent;
+        block_values[q] = block_surface[q] ? own_visibility(texel, z, bent) : 1.0;
+    }
+    for (int q = 0; q < 4; ++q) {
+        ivec2 pixel = first + ivec2(q % 2, q / 2);
+        if (all(lessThan(pixel, u_output_size))) store(pixel, block_surface[q] ? merged_visibility(q) : 1.0);
+    }
+}
+#endif

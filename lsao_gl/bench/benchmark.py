@@ -215,7 +215,7 @@ def run_benchmarks(out: Path | None = None, repeats: int = 5, quick: bool = Fals
         "",
         "Stack mode walks the line's polyline: one vertex evaluation per vertex per receiver and a two-point "
         "integral per piece that rises above the horizon. A plane is one vertex however long, a curved surface "
-        f"one per ~23 degrees of turn, so capacity beyond what the scene holds costs little (stack {Settings().stack_capacity} / 16 / 32 "
+        f"one per ~35 degrees of turn, so capacity beyond what the scene holds costs little (stack {Settings().stack_capacity} / 16 / 32 "
         "above); against `largest` the walk and its pieces' integrals about double the sweep (docs/accuracy.md "
         "shows what they buy).",
         "",

@@ -92,10 +92,11 @@ def lsao_bytes(p: LSAOPass, counts: dict, non_sky: int, checkpoint_depth: float 
                        sweep["receivers"] * record)
     unit = s.line_spacing == 1 and s.sample_spacing == 1
     taps = 1 if unit else 4
-    merged = s.interleave > 1
-    # merged: the gather also reads the pixel's normal and writes (z, V, n) for the reconstruction
+    merged = p.reconstructs
+    # merged: the gather also reads the pixel's normal and writes (z, V, n) for the reconstruction;
+    # merging in blocks it reads the normal and writes V (the block's pixels are its own)
     out["gather"] = _rw(DEPTH * n_out + non_sky * (s.orientation_count * taps * (record + (0 if unit else DEPTH))
-                                                   + (normal if merged else 0)),
+                                                   + (normal if merged or p.merges_in_blocks else 0)),
                         (UNMERGED if merged else DEPTH) * n_out)
     if merged:     # per block of RECONSTRUCT_BLOCKS pixels, the merge window of (z, V, n) they share
         block = RECONSTRUCT_BLOCKS[s.interleave]

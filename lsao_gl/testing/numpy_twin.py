@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constants import (FIX_ONE, FIXED_TANGENT, GAUSS_NODE, GRAZING_SLOPE, MERGE_ALONE, MERGE_KERNELS,
+from ..constants import (BLOCK_MERGE_WEIGHT, FIX_ONE, FIXED_TANGENT, GAUSS_NODE, GRAZING_SLOPE, MERGE_ALONE, MERGE_KERNELS,
                          MERGE_NORMAL_HI, MERGE_NORMAL_LO, MERGE_PLANE_TOLERANCE, PLANE_CONTINUITY, SKY_LIMIT,
                          STRAIGHT_SINE)
 from ..layout import fixed_minor, orientations, sub_size
@@ -538,11 +538,57 @@ def reconstruct(unmerged, view_z, projection, settings, normals, bent=None):
     return v, np.where(np.isnan(z)[..., None], [0.0, 0.0, 1.0], b)
 
 
+def block_merge(unmerged, view_z, projection, settings, normals):
+    """glsl/core/gather.comp BLOCK_MERGE: each pixel merged with the other pixels of its 2 x 2
+    block (even rows and columns) at BLOCK_MERGE_WEIGHT times the reconstruction's agreement,
+    a pixel alone on its surface blending in those its depth continues to."""
+    h_in, w_in = view_z.shape
+    g = settings.guard_band
+    out_h, out_w = unmerged.shape
+    ty, tx = np.mgrid[g:g + out_h, g:g + out_w]
+    z = view_z[ty, tx]
+    p = projection.view_position(tx, ty, np.nan_to_num(z), (w_in, h_in))
+    tolerance = MERGE_PLANE_TOLERANCE * np.linalg.norm(p, axis=-1)
+    if normals is not None:
+        nl = np.linalg.norm(normals, axis=-1, keepdims=True)
+        unit = np.where(nl > 0, normals / np.where(nl > 0, nl, 1.0), 0.0)
+    merged = [unmerged.copy(), np.ones_like(unmerged)]
+    continuous = [unmerged.copy(), np.ones_like(unmerged)]
+    beside = np.zeros_like(unmerged)
+    oy, ox = (ty - g) % 2, (tx - g) % 2          # the pixel's place in its block
+    for by in range(2):
+        for bx in range(2):
+            qy, qx = ty - oy + by, tx - ox + bx     # the block's pixel (bx, by)
+            inside = (qx - g < out_w) & (qy - g < out_h) & ~((qy == ty) & (qx == tx))
+            qy, qx = np.where(inside, qy, g), np.where(inside, qx, g)
+            qz = view_z[qy, qx]
+            d = projection.view_position(qx, qy, np.nan_to_num(qz), (w_in, h_in)) - p
+            off = np.abs(d[..., 2]) if normals is None else np.abs(np.sum(d * unit[ty, tx], axis=-1))
+            with np.errstate(invalid="ignore", divide="ignore"):
+                w = BLOCK_MERGE_WEIGHT * np.maximum(0.0, 1.0 - off / tolerance)
+            w = np.where(inside & ~np.isnan(qz), np.nan_to_num(w), 0.0)
+            value = unmerged[qy - g, qx - g]
+            continuous[0] += w * value
+            continuous[1] += w
+            if normals is not None:
+                w = w * _smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, np.sum(unit[qy, qx] * unit[ty, tx], axis=-1))
+            merged[0] += w * value
+            merged[1] += w
+            beside += w
+    v = merged[0] / merged[1]
+    if normals is not None:
+        t = np.clip(beside / MERGE_ALONE, 0.0, 1.0)
+        v = continuous[0] / continuous[1] * (1 - t) + v * t
+    return np.where(np.isnan(z), 1.0, v)
+
+
 def reference_obscurance(view_z: np.ndarray, projection, settings: Settings,
-                         normals: np.ndarray | None = None, *, rotation: float = 0.0) -> np.ndarray:
+                         normals: np.ndarray | None = None, *, rotation: float = 0.0,
+                         upsampled: bool = False) -> np.ndarray:
     """Visibility (float64, output size) of the line sweep; see the module docstring.
-    ``rotation``: the direction sets' extra turn (lsao_gl.lsao_pass.frame_rotation)."""
-    return _run(view_z, projection, settings, normals, rotation)[0]
+    ``rotation``: the direction sets' extra turn (lsao_gl.lsao_pass.frame_rotation);
+    ``upsampled``: as :class:`lsao_gl.LSAOPass`'s (with ``block_merge``, the 2 x 2 blocks' merge)."""
+    return _run(view_z, projection, settings, normals, rotation, upsampled)[0]
 
 
 def reference_bent_normals(view_z: np.ndarray, projection, settings: Settings,
@@ -551,7 +597,7 @@ def reference_bent_normals(view_z: np.ndarray, projection, settings: Settings,
     return _run(view_z, projection, settings.replace(bent_normals=True), normals, rotation)
 
 
-def _run(view_z, projection, settings, normals, rotation):
+def _run(view_z, projection, settings, normals, rotation, upsampled=False):
     projection = Projection(projection)
     view_z = np.asarray(view_z, dtype=np.float64)
     h_in, w_in = view_z.shape
@@ -570,7 +616,9 @@ def _run(view_z, projection, settings, normals, rotation):
     for o in orients:
         _sweep_orientation(o, view_z, slopes, projection, settings, nrm, records)
     v, bent = _gather(orients, view_z, projection, settings, records)
-    if settings.interleave > 1:
+    if upsampled and settings.block_merge and settings.interleave == 2:
+        v = block_merge(v, view_z, projection, settings, nrm)
+    elif settings.interleave > 1:
         if bent is None:
             v = reconstruct(v, view_z, projection, settings, nrm)
         else:
