@@ -220,16 +220,16 @@ class Settings:
 # error than half resolution with a stack of 16 ("high"), for 2.2x to 3.2x its time; it halves
 # the error only at small outputs (320x180), where resolution=1.0 is worth its cost
 # ("Resolution against output size").
-# "medium" (the Settings defaults) is K = 8 in 2x2 sets, a stack of 8, receivers only; K = 6
-# there ("low") measures the same error for 0.87x to 0.91x its time and flickers as little
-# (stability 0.0026 against 0.0025; the floor 0.0027), but streaks more at grazing angles: 0.0026
-# at pitch 30 with any stack of 10 or more (the default's floor is 0.0025), 0.0030 with 8; wider
-# merges that fix it cost what K = 6 saves or more error than the floors allow ("Why the default
-# keeps K = 8"). "low" keeps a stack of 10: it streaks as little as with 16 and errs the same at
-# 320x180 (within 1e-4), 0.92x to 0.94x the frame. "high" is medium with a stack of 16: at
-# 1280x720 the error of the previous full-resolution ultra (within 4e-4) and streaks of 0.0019.
-# "ultra" adds K = 12: streaks 0.0015, stability 0.0023; K = 16 errs the same and takes its
-# gather + reconstruction past 1.5x XeGTAO's denoise on the spheres.
+# "medium" (the Settings defaults) is K = 8 in 2x2 sets, a stack of 6, receivers only, the block
+# merge: against the stack of 8 and the tent it walks 0.8x the vertices and runs no
+# reconstruction (the frame 0.90x to 0.93x its time), errs 1 % to 6 % less at 320x180 and
+# streaks 0.0022 (the default's floor 0.0025) for a flicker of 0.0026 (floor 0.0027); a stack of 5
+# streaks 0.0036. K = 6 ("low") errs as it does and flickers 0.0026, but streaks 0.0026 at
+# pitch 30 with the tent and any stack of 10 or more, 0.0031 with the block merge: "low" keeps
+# the tent (within the 0.003 of a preset), at about the default's time ("Why the default keeps
+# K = 8"). "fast" keeps the tent too: a quarter resolution streaks 0.0030 with the block merge,
+# 0.0023 with the tent. "high" is medium with a stack of 16 and "ultra" adds K = 12 (streaks 0.0022 and
+# 0.0017, stability 0.0026 and 0.0025).
 PRESETS = {
     "fast": dict(resolution=0.25, block_merge=False),
     "low": dict(directions=6, stack_capacity=10, block_merge=False),
