@@ -479,11 +479,31 @@ def reconstruct(unmerged, view_z, projection, settings, normals, bent=None):
     """glsl/core/reconstruct.comp: each pixel merged with the direction sets of its
     neighbourhood (a tent one block wide), leaving out neighbours off the centre's tangent
     plane (depth only without normals) or facing elsewhere."""
+    kernel = MERGE_KERNELS[settings.interleave]
+    reach = len(kernel) // 2
+    neighbours = [(dy, dx, kernel[dx + reach] * kernel[dy + reach], max(abs(dx), abs(dy)) == 1)
+                  for dy in range(-reach, reach + 1) for dx in range(-reach, reach + 1) if dx or dy]
+    return _merge(unmerged, view_z, projection, settings, normals, neighbours, bent)
+
+
+def block_merge(unmerged, view_z, projection, settings, normals):
+    """glsl/core/gather.comp BLOCK_MERGE: each pixel merged with the other pixels of its 2 x 2
+    block (even rows and columns of the output) at BLOCK_MERGE_WEIGHT, with the same agreement."""
+    out_h, out_w = unmerged.shape
+    oy, ox = np.mgrid[0:out_h, 0:out_w] % 2           # the pixel's place in its block
+    neighbours = [(by - oy, bx - ox, BLOCK_MERGE_WEIGHT, True) for by in range(2) for bx in range(2)]
+    return _merge(unmerged, view_z, projection, settings, normals, neighbours)
+
+
+def _merge(unmerged, view_z, projection, settings, normals, neighbours, bent=None):
+    """Each pixel's V (and bent normal) merged with its ``neighbours``: (dy, dx, kernel weight,
+    adjacent) with offsets as numbers or per-pixel arrays; an offset of 0 (the pixel itself) or
+    outside the output adds nothing. A neighbour weighs its kernel weight times its plane
+    agreement (depth only without normals) and, with normals, the normal ramp; a pixel whose
+    adjacent agreeing neighbours weigh under MERGE_ALONE blends in those its depth continues to."""
     h_in, w_in = view_z.shape
     g = settings.guard_band
     out_h, out_w = unmerged.shape
-    kernel = MERGE_KERNELS[settings.interleave]
-    reach = len(kernel) // 2
     ty, tx = np.mgrid[g:g + out_h, g:g + out_w]
     z = view_z[ty, tx]
     p = projection.view_position(tx, ty, np.nan_to_num(z), (w_in, h_in))
@@ -495,35 +515,31 @@ def reconstruct(unmerged, view_z, projection, settings, normals, bent=None):
     continuous = [unmerged.copy(), np.ones_like(unmerged)]    # depth-continuous neighbours
     if bent is not None:   # the bent normals merge with V's weights
         bent_merged, bent_continuous = bent.copy(), bent.copy()
-    beside = np.zeros_like(unmerged)                          # same-surface weight of the 8 adjacent
-    for dy in range(-reach, reach + 1):
-        for dx in range(-reach, reach + 1):
-            if dx == 0 and dy == 0:
-                continue
-            qy, qx = ty + dy, tx + dx
-            inside = (qx - g >= 0) & (qx - g < out_w) & (qy - g >= 0) & (qy - g < out_h)
-            qy, qx = np.where(inside, qy, g), np.where(inside, qx, g)
-            qz = view_z[qy, qx]
-            d = projection.view_position(qx, qy, np.nan_to_num(qz), (w_in, h_in)) - p
-            w = kernel[dx + reach] * kernel[dy + reach]
-            off = np.abs(d[..., 2]) if normals is None else np.abs(np.sum(d * unit[ty, tx], axis=-1))
-            with np.errstate(invalid="ignore", divide="ignore"):
-                w = w * np.maximum(0.0, 1.0 - off / tolerance)
-            w = np.where(inside & ~np.isnan(qz), np.nan_to_num(w), 0.0)
-            value = unmerged[qy - g, qx - g]
-            adjacent = max(abs(dx), abs(dy)) == 1
-            continuous[0] += w * value
-            continuous[1] += w
-            if bent is not None:
-                bent_continuous += w[..., None] * bent[qy - g, qx - g]
-            if normals is not None:
-                w = w * _smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, np.sum(unit[qy, qx] * unit[ty, tx], axis=-1))
-            merged[0] += w * value
-            merged[1] += w
-            if bent is not None:
-                bent_merged += w[..., None] * bent[qy - g, qx - g]
-            if adjacent:
-                beside += w
+    beside = np.zeros_like(unmerged)                          # same-surface weight of the adjacent
+    for dy, dx, kernel_weight, adjacent in neighbours:
+        qy, qx = ty + dy, tx + dx
+        inside = ((qx - g >= 0) & (qx - g < out_w) & (qy - g >= 0) & (qy - g < out_h)
+                  & ~((np.asarray(dy) == 0) & (np.asarray(dx) == 0)))
+        qy, qx = np.where(inside, qy, g), np.where(inside, qx, g)
+        qz = view_z[qy, qx]
+        d = projection.view_position(qx, qy, np.nan_to_num(qz), (w_in, h_in)) - p
+        off = np.abs(d[..., 2]) if normals is None else np.abs(np.sum(d * unit[ty, tx], axis=-1))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            w = kernel_weight * np.maximum(0.0, 1.0 - off / tolerance)
+        w = np.where(inside & ~np.isnan(qz), np.nan_to_num(w), 0.0)
+        value = unmerged[qy - g, qx - g]
+        continuous[0] += w * value
+        continuous[1] += w
+        if bent is not None:
+            bent_continuous += w[..., None] * bent[qy - g, qx - g]
+        if normals is not None:
+            w = w * _smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, np.sum(unit[qy, qx] * unit[ty, tx], axis=-1))
+        merged[0] += w * value
+        merged[1] += w
+        if bent is not None:
+            bent_merged += w[..., None] * bent[qy - g, qx - g]
+        if adjacent:
+            beside += w
     v = merged[0] / merged[1]
     if normals is not None:      # alone on its surface: the depth-continuous neighbours' sets
         t = np.clip(beside / MERGE_ALONE, 0.0, 1.0)
@@ -536,50 +552,6 @@ def reconstruct(unmerged, view_z, projection, settings, normals, bent=None):
     length = np.linalg.norm(b, axis=-1, keepdims=True)
     b = np.where(length > 0, b / np.where(length > 0, length, 1.0), bent)
     return v, np.where(np.isnan(z)[..., None], [0.0, 0.0, 1.0], b)
-
-
-def block_merge(unmerged, view_z, projection, settings, normals):
-    """glsl/core/gather.comp BLOCK_MERGE: each pixel merged with the other pixels of its 2 x 2
-    block (even rows and columns) at BLOCK_MERGE_WEIGHT times the reconstruction's agreement,
-    a pixel alone on its surface blending in those its depth continues to."""
-    h_in, w_in = view_z.shape
-    g = settings.guard_band
-    out_h, out_w = unmerged.shape
-    ty, tx = np.mgrid[g:g + out_h, g:g + out_w]
-    z = view_z[ty, tx]
-    p = projection.view_position(tx, ty, np.nan_to_num(z), (w_in, h_in))
-    tolerance = MERGE_PLANE_TOLERANCE * np.linalg.norm(p, axis=-1)
-    if normals is not None:
-        nl = np.linalg.norm(normals, axis=-1, keepdims=True)
-        unit = np.where(nl > 0, normals / np.where(nl > 0, nl, 1.0), 0.0)
-    merged = [unmerged.copy(), np.ones_like(unmerged)]
-    continuous = [unmerged.copy(), np.ones_like(unmerged)]
-    beside = np.zeros_like(unmerged)
-    oy, ox = (ty - g) % 2, (tx - g) % 2          # the pixel's place in its block
-    for by in range(2):
-        for bx in range(2):
-            qy, qx = ty - oy + by, tx - ox + bx     # the block's pixel (bx, by)
-            inside = (qx - g < out_w) & (qy - g < out_h) & ~((qy == ty) & (qx == tx))
-            qy, qx = np.where(inside, qy, g), np.where(inside, qx, g)
-            qz = view_z[qy, qx]
-            d = projection.view_position(qx, qy, np.nan_to_num(qz), (w_in, h_in)) - p
-            off = np.abs(d[..., 2]) if normals is None else np.abs(np.sum(d * unit[ty, tx], axis=-1))
-            with np.errstate(invalid="ignore", divide="ignore"):
-                w = BLOCK_MERGE_WEIGHT * np.maximum(0.0, 1.0 - off / tolerance)
-            w = np.where(inside & ~np.isnan(qz), np.nan_to_num(w), 0.0)
-            value = unmerged[qy - g, qx - g]
-            continuous[0] += w * value
-            continuous[1] += w
-            if normals is not None:
-                w = w * _smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, np.sum(unit[qy, qx] * unit[ty, tx], axis=-1))
-            merged[0] += w * value
-            merged[1] += w
-            beside += w
-    v = merged[0] / merged[1]
-    if normals is not None:
-        t = np.clip(beside / MERGE_ALONE, 0.0, 1.0)
-        v = continuous[0] / continuous[1] * (1 - t) + v * t
-    return np.where(np.isnan(z), 1.0, v)
 
 
 def reference_obscurance(view_z: np.ndarray, projection, settings: Settings,
