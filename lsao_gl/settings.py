@@ -217,8 +217,8 @@ class Settings:
 # scenes) and checked on docs/accuracy.md's scenes, within the floors of docs/spokes.md (every
 # preset) and docs/stability.md (the default); the measurements are in docs/measurements.md.
 # Every preset sweeps at half resolution or less: at 1280x720 full resolution measured no lower
-# error than half resolution with a stack of 16 ("high"), for 2.2x to 3.2x its time; it halves
-# the error only at small outputs (320x180), where resolution=1.0 is worth its cost
+# error than half resolution with a stack of 16 ("high"), for 2.4x to 3.2x its time; it lowers
+# the error only at small outputs (320x180: 0.49x to 0.60x on three scenes), where resolution=1.0 is worth its cost
 # ("Resolution against output size").
 # "medium" (the Settings defaults) is K = 8 in 2x2 sets, a stack of 6, receivers only, the block
 # merge: against the stack of 8 and the tent it walks 0.8x the vertices and runs no
