@@ -31,6 +31,7 @@ DEPTH = np.full((16, 16), 0.5, np.float32)
     (dict(resolution=True), ValueError, "resolution must be one of"),
     (dict(bent_normals=True), ValueError, "need resolution=1.0"),
     (dict(interleave=True), ValueError, "interleave"),
+    (dict(block_merge=1), TypeError, "block_merge must be True or False"),
     (dict(colour="red"), TypeError, "unknown"),
 ])
 def test_bad_settings(settings, error, words):

@@ -26,6 +26,9 @@ layout(std430, binding = BINDING_RECORDS) readonly buffer Records { Record recor
 // (outside the branches below: the library includes a file once)
 #include "core/normals.glsl"
 #endif
+#if BLOCK_MERGE
+#include "core/merge.glsl"
+#endif
 #if RECONSTRUCT
 // Interleaved direction sets: reconstruct.comp merges each pixel with its neighbours' sets. It
 // weighs each neighbour by its depth and normal: stored beside its V, (z, V, normal in
@@ -46,12 +49,8 @@ void store_bent(ivec2 pixel, vec3 b) { unmerged_bent[pixel.y * u_output_size.x +
 #else
 layout(r32f, binding = IMAGE_OUTPUT) uniform writeonly image2D u_visibility;
 void store(ivec2 pixel, float v) { imageStore(u_visibility, pixel, vec4(v)); }
-#if BLOCK_MERGE
-// Settings.block_merge: each pixel's set merged with its 2 x 2 block's, weighed as the
-// reconstruction weighs a neighbour (its tangent plane and normal), before the upsample.
-#if BENT_NORMALS
+#if BLOCK_MERGE && BENT_NORMALS
 #error "block merges carry V only (bent normals need full resolution)"
-#endif
 #endif
 #if BENT_NORMALS
 // xyz: the view-space unit bent normal (mean unoccluded direction), w: V. Sky: (0, 0, 1, 1).
@@ -215,10 +214,8 @@ vec3 block_normals[4];     // unit (0: none)
 float block_values[4];
 bool block_surface[4];      // in the output and not sky
 
-// Pixel q's V merged with the block's others: each at BLOCK_MERGE_WEIGHT times the
-// reconstruction's agreement (the plane ramp, and the normal ramp where there are normals),
-// and a pixel alone on its surface (their agreeing weight under MERGE_ALONE) blends in the
-// sets of those its depth continues to, as the reconstruction does.
+// Pixel q's V merged with the block's others, each at BLOCK_MERGE_WEIGHT times the
+// reconstruction's agreement (core/merge.glsl), a pixel alone on its surface as it does.
 float merged_visibility(const int q) {
     vec3 p = block_positions[q], n = block_normals[q];
     float tolerance = MERGE_PLANE_TOLERANCE * length(p);
@@ -226,21 +223,17 @@ float merged_visibility(const int q) {
     float beside = 0.0;
     for (int k = 0; k < 4; ++k) {
         if (k == q || !block_surface[k]) continue;
-        vec3 d = block_positions[k] - p;
-#if NORMALS == 0
-        float w = BLOCK_MERGE_WEIGHT * max(0.0, 1.0 - abs(d.z) / tolerance);
-        merged += w * vec2(block_values[k], 1.0);
-#else
-        float w = BLOCK_MERGE_WEIGHT * max(0.0, 1.0 - abs(dot(d, n)) / tolerance);
+        float w = BLOCK_MERGE_WEIGHT * plane_agreement(block_positions[k] - p, n, tolerance);
+#if NORMALS != 0
         continuous += w * vec2(block_values[k], 1.0);
-        w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(block_normals[k], n));
-        merged += w * vec2(block_values[k], 1.0);
+        w *= normal_agreement(block_normals[k], n);
         beside += w;
 #endif
+        merged += w * vec2(block_values[k], 1.0);
     }
     float v = merged.x / merged.y;
 #if NORMALS != 0
-    v = mix(continuous.x / continuous.y, v, clamp(beside / MERGE_ALONE, 0.0, 1.0));
+    v = mix(continuous.x / continuous.y, v, joined_share(beside));
 #endif
     return v;
 }

@@ -12,6 +12,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "core/lines.glsl"
 
 #include "core/octahedral.glsl"
+#include "core/merge.glsl"
 
 // (z, V, octahedral normal) per pixel from the gather: its view z (sky: SKY_Z), its own set's V
 // and its unit normal (NO_OCTAHEDRAL where it has none: then 0).
@@ -68,24 +69,19 @@ void add_neighbour(const ivec2 c, const int dx, const int dy) {
     float w = kernel[dx + reach] * kernel[dy + reach];
     float v = values[j];
     bool adjacent = max(abs(dx), abs(dy)) == 1;
-#if NORMALS == 0
-    w *= max(0.0, 1.0 - abs(d.z) / tolerance);
-    merged += w * vec2(v, 1.0);
-#else
-    w *= max(0.0, 1.0 - abs(dot(d, n)) / tolerance);
+    w *= plane_agreement(d, n, tolerance);
+#if NORMALS != 0
     continuous += w * vec2(v, 1.0);
 #if BENT_NORMALS
     bent_continuous += w * bents[j];
 #endif
-#endif
-#if NORMALS != 0
-    w *= smoothstep(MERGE_NORMAL_LO, MERGE_NORMAL_HI, dot(normals[j], n));
-    merged += w * vec2(v, 1.0);
+    w *= normal_agreement(normals[j], n);
     beside += adjacent ? w : 0.0;
 #if BENT_NORMALS
     bent_merged += w * bents[j];
 #endif
 #endif
+    merged += w * vec2(v, 1.0);
 }
 
 // Every neighbour of the window, row by row (the order of the sums).
@@ -125,10 +121,8 @@ void merge_pixel(ivec2 first, const ivec2 c) {
     MERGE_NEIGHBOURS(c);
     float v = merged.x / merged.y;
 #if NORMALS != 0
-    // A pixel whose surface no neighbour shares (a face one pixel wide, seen edge-on) would
-    // keep its one set's angular noise: it takes the sets of the neighbours its depth continues,
-    // blended in as its adjacent same-surface neighbours' weight falls below MERGE_ALONE.
-    float joined = clamp(beside / MERGE_ALONE, 0.0, 1.0);
+    // alone on its surface: the sets of the neighbours its depth continues to (core/merge.glsl)
+    float joined = joined_share(beside);
     v = mix(continuous.x / continuous.y, v, joined);
 #endif
     imageStore(u_visibility, pixel, vec4(v));
